@@ -1,0 +1,1 @@
+"""bumpers_ros: Miller's Bumpers planner (Yale, 1985) on ROS 2 Jazzy."""

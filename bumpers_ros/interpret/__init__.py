@@ -1,0 +1,1 @@
+"""bumpers_ros.interpret."""

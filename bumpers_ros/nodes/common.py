@@ -1,0 +1,106 @@
+"""What every bumpers_ros node shares: QoS, shared parameters, events, payload checks, main()."""
+
+import sys
+import time
+from typing import Callable, Optional
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from bumpers_ros import paths
+from bumpers_ros.payload import decode, encode, PayloadError
+
+EVENT_SCHEMA = 'bumpers/event/1'
+EVENTS_TOPIC = '/bumpers/events'
+
+# Pipeline topics are latched: a late subscriber still gets the last message (DESIGN.md 3).
+LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+EVENTS_QOS = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+SENSOR_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+
+
+def event_payload(node: str, level: str, kind: str, message: str, **extra) -> str:
+    """The JSON text of one ``bumpers/event/1`` event."""
+    return encode(EVENT_SCHEMA, node=node, level=level, kind=kind, message=message,
+                  stamp=time.time(), **extra)
+
+
+class BumpersNode(Node):
+    """A Node with the shared parameters and the ``/bumpers/events`` publisher.
+
+    Shared parameters (same names in every node): ``map``, ``robot``, ``plan_library``, ``seed``.
+    """
+
+    def __init__(self, name: str, **kwargs):
+        super().__init__(name, **kwargs)
+        self.declare_parameter('map', paths.DEFAULT_MAP)
+        self.declare_parameter('robot', paths.DEFAULT_ROBOT)
+        self.declare_parameter('plan_library', paths.DEFAULT_PLAN_LIBRARY)
+        self.declare_parameter('seed', 0)
+        self._events = self.create_publisher(String, EVENTS_TOPIC, EVENTS_QOS)
+
+    def map_file(self):
+        """Resolved path of the ``map`` parameter."""
+        return paths.map_path(self.get_parameter('map').value)
+
+    def robot_file(self):
+        """Resolved path of the ``robot`` parameter."""
+        return paths.config_path(self.get_parameter('robot').value)
+
+    def plan_library_file(self):
+        """Resolved path of the ``plan_library`` parameter."""
+        return paths.config_path(self.get_parameter('plan_library').value)
+
+    def event(self, level: str, kind: str, message: str, **extra) -> None:
+        """Log and publish an event on ``/bumpers/events`` (level: info, warn, error)."""
+        log = {'info': self.get_logger().info, 'warn': self.get_logger().warning,
+               'error': self.get_logger().error}.get(level, self.get_logger().info)
+        log(f'[{kind}] {message}')
+        self._events.publish(String(data=event_payload(self.get_name(), level, kind, message,
+                                                       **extra)))
+
+    def receive(self, msg: String, schema: str, topic: str, required=()) -> Optional[dict]:
+        """Decode a JSON payload; on error, log it, publish an event and return None."""
+        try:
+            return decode(msg.data, schema, required)
+        except PayloadError as exc:
+            self.event('error', 'malformed_message', f'{topic}: {exc}', topic=topic,
+                       received=msg.data[:500])
+            return None
+
+
+def run(node_factory: Callable[[], Node], args=None) -> int:
+    """The Jazzy main(): init, build the node, spin, shut down cleanly on Ctrl-C.
+
+    A node constructor that raises ``SystemExit(message)`` (a bad map or robot file) makes
+    the process print the message and exit non-zero.
+    """
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = node_factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except StartupError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+class StartupError(RuntimeError):
+    """A node cannot start (bad map, robot or library file); the message says why."""

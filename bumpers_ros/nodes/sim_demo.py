@@ -1,0 +1,5 @@
+"""Placeholder."""
+
+
+def main():
+    print('sim_demo')
