@@ -33,7 +33,7 @@ setup(
     zip_safe=True,
     maintainer='bumpers_ros developers',
     maintainer_email='bumpers_ros@example.com',
-    description='Bumpers planner (Miller, Yale 1985) as ROS 2 nodes with a PyBullet tricycle robot',
+    description='Bumpers planner (Miller, Yale 1985): ROS 2 nodes and a PyBullet tricycle robot',
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
 
-from ros_harness import NodeProcesses, RosClient  # noqa: E402
+from ros_harness import NodeProcesses, RosClient  # noqa: E402, I100, I202
 
 
 @pytest.fixture
@@ -42,7 +42,7 @@ def _rclpy_context():
 
 @pytest.fixture
 def ros(_rclpy_context):
-    """An rclpy client node in the test process, destroyed after the test."""
+    """Give the test an rclpy client node, destroyed after the test."""
     client = RosClient()
     try:
         yield client

@@ -29,7 +29,7 @@ SENSOR_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
 
 
 def event_payload(node: str, level: str, kind: str, message: str, **extra) -> str:
-    """The JSON text of one ``bumpers/event/1`` event."""
+    """Return the JSON text of one ``bumpers/event/1`` event."""
     return encode(EVENT_SCHEMA, node=node, level=level, kind=kind, message=message,
                   stamp=time.time(), **extra)
 
@@ -49,15 +49,15 @@ class BumpersNode(Node):
         self._events = self.create_publisher(String, EVENTS_TOPIC, EVENTS_QOS)
 
     def map_file(self):
-        """Resolved path of the ``map`` parameter."""
+        """Return the resolved path of the ``map`` parameter."""
         return paths.map_path(self.get_parameter('map').value)
 
     def robot_file(self):
-        """Resolved path of the ``robot`` parameter."""
+        """Return the resolved path of the ``robot`` parameter."""
         return paths.config_path(self.get_parameter('robot').value)
 
     def plan_library_file(self):
-        """Resolved path of the ``plan_library`` parameter."""
+        """Return the resolved path of the ``plan_library`` parameter."""
         return paths.config_path(self.get_parameter('plan_library').value)
 
     def event(self, level: str, kind: str, message: str, **extra) -> None:
@@ -79,7 +79,7 @@ class BumpersNode(Node):
 
 
 def run(node_factory: Callable[[], Node], args=None) -> int:
-    """The Jazzy main(): init, build the node, spin, shut down cleanly on Ctrl-C.
+    """Run a node the Jazzy way: init, build the node, spin, shut down cleanly on Ctrl-C.
 
     A node constructor that raises ``SystemExit(message)`` (a bad map or robot file) makes
     the process print the message and exit non-zero.

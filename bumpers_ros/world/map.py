@@ -79,7 +79,7 @@ class Wall:
         return Polygon(self.points) if self.closed else LineString(self.points)
 
     def edges(self) -> List[Edge]:
-        """The wall's straight sides, in order (closed walls include the closing side)."""
+        """List the wall's straight sides, in order (closed walls include the closing side)."""
         pts = list(self.points) + ([self.points[0]] if self.closed else [])
         return [Edge(self.id, i, pts[i], pts[i + 1]) for i in range(len(pts) - 1)]
 
@@ -110,7 +110,7 @@ class UncertainGroup:
         return Polygon(self.area)
 
     def contains(self, p: Sequence[float]) -> bool:
-        """True when a point lies inside (or on the border of) the group's area."""
+        """Tell whether a point lies inside (or on the border of) the group's area."""
         return self.geometry.covers(Point(p[0], p[1]))
 
 
@@ -147,7 +147,7 @@ class Map:
         return min(xs), min(ys), max(xs), max(ys)
 
     def surface_at(self, x: float, y: float) -> str:
-        """The floor surface under a point (the last floor patch that covers it wins)."""
+        """Return the floor surface under a point (the last patch that covers it wins)."""
         surface = self.default_surface
         pt = Point(x, y)
         for f in self.floors:
@@ -173,7 +173,7 @@ class Map:
         return dx, dy
 
     def with_amounts(self, amounts: Mapping[str, float]) -> 'Map':
-        """The world with each uncertain group moved by its amount (DESIGN.md section 4).
+        """Return the world with each uncertain group moved by its amount (DESIGN.md section 4).
 
         Walls crossing a group's border stretch, walls inside it translate, places move.
         """
@@ -203,7 +203,7 @@ class Map:
         return unary_union([w.geometry for w in self.walls])
 
     def point_in_wall(self, x: float, y: float, clearance: float = ON_WALL_TOLERANCE) -> bool:
-        """True when a point is inside a closed wall or within ``clearance`` of any wall."""
+        """Tell whether a point is inside a closed wall or within ``clearance`` of any wall."""
         pt = Point(x, y)
         for w in self.walls:
             geom = w.geometry
@@ -298,7 +298,8 @@ def _points(raw, source: str, entry: str, minimum: int) -> Tuple[Point2, ...]:
     for i, p in enumerate(raw):
         if not isinstance(p, (list, tuple)) or len(p) != 2:
             raise MapError(source, f'{entry}[{i}]', f'{p!r} is not an [x, y] point')
-        pts.append((_number(p[0], source, f'{entry}[{i}]'), _number(p[1], source, f'{entry}[{i}]')))
+        where = f'{entry}[{i}]'
+        pts.append((_number(p[0], source, where), _number(p[1], source, where)))
     for i in range(len(pts) - 1):
         if math.dist(pts[i], pts[i + 1]) < 1e-9:
             raise MapError(source, f'{entry}[{i + 1}]', 'repeats the point before it')
@@ -385,7 +386,8 @@ def _parse_uncertain(raw, source: str) -> Tuple[UncertainGroup, ...]:
         sx, sy = (_number(v, source, f'{entry}.shift') for v in shift)
         if abs(math.hypot(sx, sy) - 1.0) > 1e-6:
             raise MapError(source, f'{entry}.shift',
-                           f'[{sx:g}, {sy:g}] is not a unit vector (length {math.hypot(sx, sy):g})')
+                           f'[{sx:g}, {sy:g}] is not a unit vector '
+                           f'(length {math.hypot(sx, sy):g})')
         rng = g.get('range')
         if not isinstance(rng, (list, tuple)) or len(rng) != 2:
             raise MapError(source, f'{entry}.range', 'must be [min, max] in metres')
