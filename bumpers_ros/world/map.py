@@ -7,11 +7,13 @@ nominal map with :meth:`Map.with_amounts`; the planners keep the nominal map and
 """
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 import math
 from pathlib import Path
 from typing import Dict, Iterable, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
-from shapely.geometry import LinearRing, LineString, Point, Polygon
+from shapely.geometry import LinearRing, LineString, MultiPoint, Point, Polygon
+from shapely.strtree import STRtree
 import yaml
 
 Point2 = Tuple[float, float]
@@ -178,6 +180,9 @@ class Map:
         Walls crossing a group's border stretch, walls inside it translate, places move.
         """
         for name, a in amounts.items():
+            if name not in {g.name for g in self.uncertain}:
+                known = ', '.join(g.name for g in self.uncertain) or 'none'
+                raise MapError(self.source, f'uncertain {name}', f'no such group (known: {known})')
             g = self.group(name)
             lo, hi = g.range
             if not lo - 1e-9 <= a <= hi + 1e-9:
@@ -202,10 +207,16 @@ class Map:
         from shapely.ops import unary_union
         return unary_union([w.geometry for w in self.walls])
 
+    @cached_property
+    def _wall_index(self) -> STRtree:
+        """Index the walls once per map: large generated maps have thousands."""
+        return STRtree([w.geometry for w in self.walls])
+
     def point_in_wall(self, x: float, y: float, clearance: float = ON_WALL_TOLERANCE) -> bool:
         """Tell whether a point is inside a closed wall or within ``clearance`` of any wall."""
         pt = Point(x, y)
-        for w in self.walls:
+        near = self._wall_index.query(pt, predicate='dwithin', distance=max(clearance, 0.0))
+        for w in (self.walls[i] for i in near):
             geom = w.geometry
             if (w.closed and geom.covers(pt)) or geom.distance(pt) < clearance:
                 return True
@@ -251,7 +262,10 @@ def parse_map(data, source: str = '<map>') -> Map:
     name = str(data.get('name') or Path(source).stem)
 
     walls = _parse_walls(data.get('walls'), source)
-    floors = tuple(_parse_floor(i, f, source) for i, f in enumerate(data.get('floors') or []))
+    floors_raw = data.get('floors') or []
+    if not isinstance(floors_raw, list):
+        raise MapError(source, 'floors', 'must be a list of floor patches')
+    floors = tuple(_parse_floor(i, f, source) for i, f in enumerate(floors_raw))
     groups = _parse_uncertain(data.get('uncertain') or [], source)
 
     places_raw = data.get('places') or {}
@@ -312,6 +326,8 @@ def _simple_polygon(raw, source: str, entry: str) -> Tuple[Point2, ...]:
         pts = pts[:-1]
     if len(pts) < 3:
         raise MapError(source, entry, 'needs at least 3 distinct corners')
+    if MultiPoint(pts).convex_hull.area < 1e-9:
+        raise MapError(source, entry, 'polygon has no area')
     ring = LinearRing(pts)
     if not ring.is_simple:
         raise MapError(source, entry, 'polygon crosses itself')

@@ -85,6 +85,11 @@ def load_robot(path) -> RobotConfig:
         raise RobotConfigError(source, 'file', f'cannot be read ({exc.strerror or exc})') from None
     except yaml.YAMLError as exc:
         raise RobotConfigError(source, 'file', f'is not valid YAML ({exc})') from None
+    return parse_robot(data, source)
+
+
+def parse_robot(data, source: str = '<robot>') -> RobotConfig:
+    """Check a robot document already parsed from YAML (tests build variants this way)."""
     if not isinstance(data, dict):
         raise RobotConfigError(source, 'file', 'must be a mapping of sections')
     for section, keys in REQUIRED.items():

@@ -1,0 +1,277 @@
+"""The ``simulator`` node: the PyBullet tricycle behind DESIGN.md section 3's robot topics.
+
+In: ``/robot/cmd`` (JointState), ``/robot/ping`` (Empty: one ping), ``/initialpose``.
+Out: ``/robot/joint_states`` (the robot's counters), ``/robot/sonar`` (one Range per ping),
+``/sim/ground_truth`` (Odometry), ``/sim/true_joint_states``, ``/sim/collision``, ``/clock``.
+Service: ``/sim/reset`` (Trigger). The simulation steps on a wall timer, ``real_time_factor``
+sim seconds per wall second.
+"""
+
+import math
+import sys
+import time
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState, Range
+from std_msgs.msg import Empty, String
+from std_srvs.srv import Trigger
+import yaml
+
+from bumpers_ros import paths
+from bumpers_ros.nodes.common import (BumpersNode, event_payload, EVENTS_QOS, run, SENSOR_QOS,
+                                      StartupError)
+from bumpers_ros.sim.simulation import Collision, parse_amounts, Simulation, SonarReading
+from bumpers_ros.world.map import load_map, MapError, Pose2D
+from bumpers_ros.world.robot import load_robot, RobotConfigError
+
+JOINTS = ('drive_wheel', 'steering', 'head')
+PARAMS_FILE = 'simulator.yaml'
+CLOCK_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                       reliability=ReliabilityPolicy.RELIABLE)
+
+
+def node_defaults() -> dict:
+    """The node's parameter defaults: ``config/simulator.yaml`` (the one place they live)."""
+    doc = yaml.safe_load(paths.config_path(PARAMS_FILE).read_text())
+    return dict(doc['simulator']['ros__parameters'])
+
+
+def stamp(t: float) -> Time:
+    """A builtin_interfaces/Time of sim seconds."""
+    sec = int(math.floor(t))
+    return Time(sec=sec, nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
+
+
+def parse_command(msg: JointState, fast: float) -> dict:
+    """Check a ``/robot/cmd`` message; the keyword arguments of ``Simulation.command``.
+
+    Raises ValueError saying what is wrong (unknown joint, unequal arrays, NaN, missing value).
+    """
+    names = list(msg.name)
+    if not names:
+        raise ValueError('no joint names')
+    unknown = [n for n in names if n not in JOINTS]
+    if unknown:
+        raise ValueError(f'unknown joint(s) {", ".join(map(repr, unknown))}; '
+                         f'known: {", ".join(JOINTS)}')
+    if len(set(names)) != len(names):
+        raise ValueError('a joint is named twice')
+    pos, vel = list(msg.position), list(msg.velocity)
+    for label, values in (('position', pos), ('velocity', vel)):
+        if values and len(values) != len(names):
+            raise ValueError(f'{label}[] has {len(values)} values for {len(names)} names')
+        bad = [v for v in values if not math.isfinite(v)]
+        if bad:
+            raise ValueError(f'{label}[] holds a non-finite value ({bad[0]})')
+    cmd = {}
+    for i, name in enumerate(names):
+        if name == 'drive_wheel':
+            if not vel:
+                raise ValueError('drive_wheel needs velocity[] (m/s, 0 = motor off)')
+            if abs(vel[i]) > fast * 1.0001:
+                raise ValueError(f'drive_wheel velocity {vel[i]:g} m/s is beyond FAST ({fast:g})')
+            cmd['drive'] = vel[i]
+        elif name == 'steering':
+            if not pos:
+                raise ValueError('steering needs position[] (rad)')
+            cmd['steering'] = pos[i]
+        else:
+            if not pos:
+                raise ValueError('head needs position[] (rad)')
+            cmd['head'] = pos[i]
+            cmd['head_speed'] = abs(vel[i]) if vel else 0.0
+    return cmd
+
+
+def yaw_of(q) -> float:
+    """Yaw of a quaternion message."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+class SimulatorNode(BumpersNode):
+    """Steps a :class:`Simulation` and speaks the robot's topics."""
+
+    def __init__(self):
+        super().__init__('simulator')
+        defaults = node_defaults()
+        for name, value in defaults.items():
+            self.declare_parameter(name, value)
+        get = lambda n: self.get_parameter(n).value  # noqa: E731
+        self.rtf = float(get('real_time_factor'))
+        if not (math.isfinite(self.rtf) and self.rtf > 0):
+            raise StartupError(f'parameter real_time_factor: {self.rtf!r} must be > 0')
+        try:
+            nominal = load_map(self.map_file())
+            robot = load_robot(self.robot_file())
+            amounts = parse_amounts(get('uncertain_amounts'))
+            self.sim = Simulation(nominal, robot, seed=int(get('seed')), step=float(get('step')),
+                                  amounts=amounts, start=str(get('start')) or None,
+                                  gui=bool(get('gui')), sonar_rate=float(get('sonar_rate')))
+        except (MapError, RobotConfigError, ValueError, OSError) as exc:
+            raise StartupError(str(exc)) from None
+        self.state_period = 1.0 / max(float(get('state_rate')), 1e-3)
+        self._next_state = 0.0
+        self.fast = self.sim.model.speeds[-1]
+
+        self.pub_joints = self.create_publisher(JointState, '/robot/joint_states', SENSOR_QOS)
+        self.pub_sonar = self.create_publisher(Range, '/robot/sonar', SENSOR_QOS)
+        self.pub_truth = self.create_publisher(Odometry, '/sim/ground_truth', SENSOR_QOS)
+        self.pub_true_joints = self.create_publisher(JointState, '/sim/true_joint_states',
+                                                     SENSOR_QOS)
+        self.pub_collision = self.create_publisher(String, '/sim/collision', EVENTS_QOS)
+        self.pub_clock = self.create_publisher(Clock, '/clock', CLOCK_QOS)
+        self.create_subscription(JointState, '/robot/cmd', self.on_cmd, SENSOR_QOS)
+        self.create_subscription(Empty, '/robot/ping', self.on_ping, SENSOR_QOS)
+        self.create_subscription(PoseWithCovarianceStamped, '/initialpose', self.on_initialpose,
+                                 SENSOR_QOS)
+        self.create_service(Trigger, '/sim/reset', self.on_reset)
+
+        amounts_text = ', '.join(f'{k}={v:+.3f} m' for k, v in self.sim.amounts.items()) or 'none'
+        s = self.sim.start
+        self.event('info', 'world_built',
+                   f'map {self.sim.world.name} ({self.map_file()}), seed {self.sim.seed}, '
+                   f'uncertain amounts: {amounts_text}; start ({s.x:.3f}, {s.y:.3f}, {s.yaw:.3f}); '
+                   f'D_max {self.sim.model.d_max:.3f} m; real-time factor {self.rtf:g}',
+                   amounts=self.sim.amounts, seed=self.sim.seed, start=list(s))
+        self._budget = 0.0
+        self._last = time.monotonic()
+        self._publish_state()
+        self.timer = self.create_timer(float(get('wall_period')), self.on_tick)
+
+    def event(self, level: str, kind: str, message: str, **extra) -> None:
+        """Log and publish an event (one logger call site per level).
+
+        rclpy refuses a second severity from the same call site, which the shared
+        ``BumpersNode.event`` has ('Logger severity cannot be changed between calls').
+        """
+        logger, text = self.get_logger(), f'[{kind}] {message}'
+        if level == 'error':
+            logger.error(text)
+        elif level == 'warn':
+            logger.warning(text)
+        else:
+            logger.info(text)
+        self._events.publish(String(data=event_payload(self.get_name(), level, kind, message,
+                                                       **extra)))
+
+    # --- inputs -------------------------------------------------------------------------
+    def on_cmd(self, msg: JointState) -> None:
+        try:
+            self.sim.command(**parse_command(msg, self.fast))
+        except ValueError as exc:
+            self.event('error', 'malformed_command', f'/robot/cmd: {exc}; ignored',
+                       topic='/robot/cmd', names=list(msg.name)[:10])
+
+    def on_ping(self, _msg: Empty) -> None:
+        self.sim.ping()
+
+    def on_initialpose(self, msg: PoseWithCovarianceStamped) -> None:
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        values = (p.x, p.y, q.x, q.y, q.z, q.w)
+        frame = msg.header.frame_id
+        if frame not in ('', 'map') or not all(math.isfinite(v) for v in values):
+            self.event('error', 'malformed_message',
+                       f'/initialpose: needs frame map and finite values (frame {frame!r}); '
+                       'ignored', topic='/initialpose')
+            return
+        pose = Pose2D(p.x, p.y, yaw_of(q))
+        if self.sim.place(pose):
+            self.event('info', 'placed', f'robot placed at ({pose.x:.3f}, {pose.y:.3f}, '
+                       f'{pose.yaw:.3f})', pose=list(pose))
+        else:
+            self.event('warn', 'place_refused', f'/initialpose ({pose.x:.3f}, {pose.y:.3f}) '
+                       'would put the robot body in a wall; ignored', pose=list(pose))
+        self._publish_state()
+
+    def on_reset(self, _req, resp):
+        self.sim.reset()
+        self._publish_state()
+        resp.success = True
+        s = self.sim.start
+        resp.message = f'robot at start ({s.x:.3f}, {s.y:.3f}, {s.yaw:.3f}), counters zeroed'
+        self.event('info', 'reset', resp.message)
+        return resp
+
+    # --- stepping -----------------------------------------------------------------------
+    def on_tick(self) -> None:
+        now = time.monotonic()
+        self._budget += min(now - self._last, 0.1) * self.rtf
+        self._last = now
+        n = int(self._budget / self.sim.dt + 1e-9)
+        self._budget -= n * self.sim.dt
+        for _ in range(n):
+            for ev in self.sim.step():
+                if isinstance(ev, SonarReading):
+                    self._publish_sonar(ev)
+                elif isinstance(ev, Collision):
+                    self._publish_collision(ev)
+            if self.sim.time >= self._next_state - 1e-9:
+                self._publish_state()
+        self.pub_clock.publish(Clock(clock=stamp(self.sim.time)))
+
+    # --- outputs ------------------------------------------------------------------------
+    def _publish_state(self) -> None:
+        sim = self.sim
+        self._next_state = sim.time + self.state_period
+        c, t = sim.counters(), sim.truth()
+        st = stamp(sim.time)
+        js = JointState()
+        js.header.stamp = st
+        js.header.frame_id = 'base_link'
+        js.name = list(JOINTS)
+        js.position = [c.encoder, c.steering, c.head]
+        js.velocity = [c.drive_command, 0.0, sim.head.speed if sim.head.moving else 0.0]
+        self.pub_joints.publish(js)
+        tj = JointState()
+        tj.header = js.header
+        tj.name = list(JOINTS)
+        tj.position = [t.travel, t.steering, t.head]
+        tj.velocity = [t.speed, 0.0, 0.0]
+        self.pub_true_joints.publish(tj)
+        od = Odometry()
+        od.header.stamp = st
+        od.header.frame_id = 'map'
+        od.child_frame_id = 'base_link'
+        od.pose.pose.position.x, od.pose.pose.position.y = t.pose.x, t.pose.y
+        od.pose.pose.orientation.z = math.sin(t.pose.yaw / 2)
+        od.pose.pose.orientation.w = math.cos(t.pose.yaw / 2)
+        od.twist.twist.linear.x = t.speed * math.cos(t.steering)
+        od.twist.twist.angular.z = t.yaw_rate
+        self.pub_truth.publish(od)
+
+    def _publish_sonar(self, r: SonarReading) -> None:
+        msg = Range()
+        msg.header.stamp = stamp(r.stamp)
+        msg.header.frame_id = 'sonar_link'
+        msg.radiation_type = Range.ULTRASOUND
+        msg.field_of_view = float(r.field_of_view)
+        msg.min_range = float(self.sim.model.sonar_min_range)
+        msg.max_range = float(r.max_range)
+        msg.range = float(r.range)
+        self.pub_sonar.publish(msg)
+
+    def _publish_collision(self, c: Collision) -> None:
+        text = (f'bumped wall {c.wall} at ({c.point[0]:.3f}, {c.point[1]:.3f}); robot stopped, '
+                'drive off')
+        self.pub_collision.publish(String(data=event_payload(
+            self.get_name(), 'warn', 'collision', text, wall=c.wall, point=list(c.point),
+            pose=list(c.pose), sim_time=c.stamp)))
+        self.event('warn', 'collision', text, wall=c.wall, sim_time=c.stamp)
+
+    def destroy_node(self):
+        sim = getattr(self, 'sim', None)
+        if sim is not None:
+            sim.close()
+        return super().destroy_node()
+
+
+def main(args=None):
+    sys.exit(run(SimulatorNode, args))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,213 @@
+"""The route through a conduit: centerline and direct legs (seed 2.5.1 steps 3-4, Figure 2.11).
+
+The centerline joins the portals of the conduit's V-regions (each the middle of a shared
+border), so it runs down the middle of each V-region rather than along the V-area borders the
+seed warns against. From the start a direct leg goes to the nearest point of the centerline,
+and from the centerline's nearest point to the goal. Every straight piece is checked twice:
+on the raster (it stays in the conduit and off 0F unless the conduit is flagged) and exactly
+(shapely: clearance to every wall at least R). A piece that fails is replaced by a grid A*
+inside the conduit's cells (with clearance R + res), shortened by line of sight.
+"""
+
+import heapq
+import math
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+from shapely.geometry import LineString, Point
+from shapely.strtree import STRtree
+
+from bumpers_ros.route.spatial import SpatialModel
+
+Point2 = Tuple[float, float]
+CLEARANCE_SLACK = 1e-6     # m: float slack on the exact clearance test
+
+
+class Checker:
+    """Checks straight pieces against the conduit's cells and the walls' exact geometry."""
+
+    def __init__(self, model: SpatialModel, allowed: np.ndarray):
+        self.model = model
+        self.allowed = allowed                     # bool per V-region id
+        self._tree = wall_tree(model)
+
+    def clear(self, p: Point2, q: Point2) -> bool:
+        """True when the segment p-q keeps at least R from every wall."""
+        geom = LineString([p, q]) if math.dist(p, q) > 1e-12 else Point(p)
+        hits = self._tree.query(geom, predicate='dwithin',
+                                distance=self.model.radius - CLEARANCE_SLACK)
+        return len(hits) == 0
+
+    def in_conduit(self, p: Point2, q: Point2) -> bool:
+        """True when every raster sample of p-q lies on a free cell of an allowed V-region."""
+        r = self.model.raster
+        n = max(2, int(math.ceil(math.dist(p, q) / (r.res * 0.5))) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        xs = p[0] + t * (q[0] - p[0])
+        ys = p[1] + t * (q[1] - p[1])
+        j, i = r.cell_of(xs, ys)
+        if (j < 0).any():
+            return False
+        vr = self.model.vregion_grid[j, i]
+        inner = vr[1:-1] if n > 2 else vr
+        return bool((inner >= 0).all() and self.allowed[inner].all())
+
+    def ok(self, p: Point2, q: Point2) -> bool:
+        return self.in_conduit(p, q) and self.clear(p, q)
+
+
+def wall_tree(model: SpatialModel) -> STRtree:
+    """An STRtree of the walls (cached on the model)."""
+    tree = getattr(model, '_wall_tree', None)
+    if tree is None:
+        tree = STRtree([w.geometry for w in model.map.walls])
+        model._wall_tree = tree
+    return tree
+
+
+def route_through(model: SpatialModel, nodes: Sequence[int], points: Sequence[Point2],
+                  allow_0f: bool) -> List[Point2]:
+    """The route polyline from ``points[0]`` (start) to ``points[-1]`` (goal) via the portals."""
+    allowed = np.zeros(len(model.vregions), dtype=bool)
+    for n in nodes:
+        allowed[n] = True
+    if not allow_0f:
+        for n in nodes:
+            allowed[n] = model.vregions[n].type.value != '0F' or n in (nodes[0], nodes[-1])
+    check = Checker(model, allowed)
+    start, goal = points[0], points[-1]
+    centre = list(points[1:-1])
+    route = [start] + _legs(check, start, goal, centre)
+    out = [route[0]]
+    for q in route[1:]:
+        p = out[-1]
+        if math.dist(p, q) < 1e-9:
+            continue
+        if check.ok(p, q):
+            out.append(q)
+            continue
+        detour = grid_path(model, p, q, allowed)
+        if detour is None:
+            detour = grid_path(model, p, q, None)
+        if detour is None:
+            return []
+        out.extend(shorten(check, detour)[1:])
+    return _drop_collinear(out)
+
+
+def _legs(check: Checker, start: Point2, goal: Point2, centre: List[Point2]) -> List[Point2]:
+    """Figure 2.11: direct legs to and from the nearest points of the centerline."""
+    if not centre:
+        return [goal]
+    if len(centre) == 1:
+        return [centre[0], goal]
+    line = LineString(centre)
+    s_start = line.project(Point(start))
+    s_goal = line.project(Point(goal))
+    if s_goal < s_start:          # the centerline doubles back: keep every portal
+        return centre + [goal]
+    a = line.interpolate(s_start)
+    b = line.interpolate(s_goal)
+    a = (a.x, a.y)
+    b = (b.x, b.y)
+    if not check.ok(start, a):
+        a, s_start = centre[0], 0.0
+    if not check.ok(b, goal):
+        b, s_goal = centre[-1], line.length
+    cum = np.concatenate([[0.0], np.cumsum([math.dist(centre[k], centre[k + 1])
+                                            for k in range(len(centre) - 1)])])
+    inner = [centre[k] for k in range(len(centre)) if s_start < cum[k] < s_goal]
+    return [a] + inner + [b, goal]
+
+
+def shorten(check: Checker, path: List[Point2]) -> List[Point2]:
+    """Greedy line-of-sight shortening: from each kept point, jump to the farthest visible."""
+    out = [path[0]]
+    k = 0
+    while k < len(path) - 1:
+        nxt = k + 1
+        lo, hi = k + 1, len(path) - 1
+        while lo <= hi:                       # binary search the farthest reachable point
+            mid = (lo + hi) // 2
+            if check.ok(path[k], path[mid]):
+                nxt, lo = mid, mid + 1
+            else:
+                hi = mid - 1
+        out.append(path[nxt])
+        k = nxt
+    return out
+
+
+def grid_path(model: SpatialModel, p: Point2, q: Point2,
+              allowed: Optional[np.ndarray]) -> Optional[List[Point2]]:
+    """8-connected A* over safe cells (of the allowed V-regions) from p to q."""
+    r = model.raster
+    mask = model.safe.copy()
+    if allowed is not None:
+        vr = model.vregion_grid
+        mask &= (vr >= 0) & allowed[np.maximum(vr, 0)]
+    a = model.nearest_free_cell(p[0], p[1], 4 * r.res)
+    b = model.nearest_free_cell(q[0], q[1], 4 * r.res)
+    if a is None or b is None:
+        return None
+    mask[a] = mask[b] = True
+    nx = r.nx
+    start, goal = a[0] * nx + a[1], b[0] * nx + b[1]
+    flat = mask.ravel()
+    steps = [(-1, 0, 1.0), (1, 0, 1.0), (0, -1, 1.0), (0, 1, 1.0),
+             (-1, -1, math.sqrt(2)), (-1, 1, math.sqrt(2)), (1, -1, math.sqrt(2)),
+             (1, 1, math.sqrt(2))]
+    gj, gi = b
+    best = {start: 0.0}
+    came = {}
+    heap = [(0.0, start)]
+    while heap:
+        f, c = heapq.heappop(heap)
+        if c == goal:
+            break
+        cj, ci = divmod(c, nx)
+        g = best[c]
+        if f > g + math.hypot(cj - gj, ci - gi) + 1e-9:
+            continue
+        for dj, di, cost in steps:
+            j, i = cj + dj, ci + di
+            if not (0 <= j < r.ny and 0 <= i < nx):
+                continue
+            n = j * nx + i
+            if not flat[n]:
+                continue
+            if dj and di and not (flat[cj * nx + i] and flat[j * nx + ci]):
+                continue
+            ng = g + cost
+            if ng < best.get(n, math.inf):
+                best[n] = ng
+                came[n] = c
+                heapq.heappush(heap, (ng + math.hypot(j - gj, i - gi), n))
+    if goal not in best:
+        return None
+    cells = [goal]
+    while cells[-1] != start:
+        cells.append(came[cells[-1]])
+    cells.reverse()
+    pts = [r.centre(*divmod(c, nx)) for c in cells]
+    return [p] + pts[1:-1] + [q] if len(pts) > 2 else [p, q]
+
+
+def _drop_collinear(pts: List[Point2]) -> List[Point2]:
+    """Remove vertices that do not change the direction (cosmetic)."""
+    if len(pts) < 3:
+        return pts
+    out = [pts[0]]
+    for k in range(1, len(pts) - 1):
+        a, b, c = out[-1], pts[k], pts[k + 1]
+        cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
+        if abs(cross) > 1e-9 * max(1.0, math.dist(a, b) * math.dist(b, c)):
+            out.append(b)
+    out.append(pts[-1])
+    return out
+
+
+def clearance(model: SpatialModel, route: Sequence[Point2]) -> float:
+    """The smallest distance from the route to any wall (exact)."""
+    geom = LineString(route) if len(route) > 1 else Point(route[0])
+    return float(min(w.geometry.distance(geom) for w in model.map.walls))

@@ -1,0 +1,134 @@
+"""The conduit: a chain of adjacent V-regions from start to goal (seed section 2.5.1, step 2).
+
+A best-first (A*-ordered) search over the V-region adjacency graph. A search label is a V-region
+entered at a portal point; its cost encodes the five rules of section 2.5.1:
+
+1. orient early: each metre of 0F/1F travel before the first 2F/3F V-region costs
+   ``unoriented`` extra (a 1F region is ambiguous until the robot knows its orientation);
+2. fewest regions: each region entered costs ``region_change`` (and each V-region
+   ``v_region_change``, which keeps the route in one V-area when it can);
+3. prefer 1F/2F: distance costs ``weight_1f``/``weight_2f`` per metre, ``weight_3f`` in 3F;
+4. no 0F: 0F V-regions are left out of the first search; only when it finds nothing is the
+   search repeated with them (``weight_0f`` per metre) and the conduit flagged;
+5. end in 3F: each metre between the last 3F V-region and the goal costs ``end_not_3f``.
+
+A V-region narrower than ``narrow_width`` (its inscribed diameter) costs ``narrow_weight``
+extra per metre: a sliver along a wall cannot be followed by a robot that drifts (2.6.1).
+
+Rule 5 makes a label's cost depend on its history (the distance since the last 3F), so the
+labels reaching a V-region are kept unless another is at least as good in cost, tail and
+orientation (Pareto labels); the first completed route popped is returned.
+"""
+
+from dataclasses import dataclass
+import heapq
+import itertools
+import math
+from typing import Dict, List, Optional, Tuple
+
+from bumpers_ros.route.regions import RegionType
+from bumpers_ros.route.settings import SearchWeights
+from bumpers_ros.route.spatial import SpatialModel
+
+Point2 = Tuple[float, float]
+ORIENTING = (RegionType.F2, RegionType.F3)
+
+
+@dataclass
+class Conduit:
+    """The V-regions a route traverses, with the points it enters each one at."""
+
+    nodes: List[int]
+    points: List[Point2]      # start, the portal into nodes[1], ..., the goal
+    cost: float
+    crosses_0f: bool
+    expansions: int
+
+
+@dataclass
+class _Label:
+    node: int
+    point: Point2
+    g: float
+    tail: float
+    oriented: bool
+    parent: Optional['_Label']
+
+
+def find_conduit(model: SpatialModel, start: Point2, goal: Point2, start_node: int,
+                 goal_node: int, w: SearchWeights) -> Optional[Conduit]:
+    """The conduit by the rules of section 2.5.1; 0F only if nothing else reaches the goal."""
+    found = _search(model, start, goal, start_node, goal_node, w, allow_0f=False)
+    if found is None:
+        found = _search(model, start, goal, start_node, goal_node, w, allow_0f=True)
+    if found is not None:
+        found.crosses_0f = any(model.vregions[n].type is RegionType.F0 for n in found.nodes)
+    return found
+
+
+def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, goal_node: int,
+            w: SearchWeights, allow_0f: bool) -> Optional[Conduit]:
+    vrs = model.vregions
+    per_metre = {RegionType.F0: w.weight_0f, RegionType.F1: w.weight_1f,
+                 RegionType.F2: w.weight_2f, RegionType.F3: w.weight_3f}
+    h_rate = min(w.weight_1f, w.weight_2f, w.weight_3f)
+
+    def traverse(lab: _Label, q: Point2) -> Tuple[float, float, bool]:
+        """Cost of crossing ``lab.node`` from its entry to q; new tail and orientation."""
+        here = vrs[lab.node]
+        t = here.type
+        d = math.dist(lab.point, q)
+        cost = d * per_metre[t]
+        if here.width < w.narrow_width:
+            cost += w.narrow_weight * d
+        if not lab.oriented and t not in ORIENTING:
+            cost += w.unoriented * d
+        tail = 0.0 if t is RegionType.F3 else lab.tail + d
+        return lab.g + cost, tail, lab.oriented or t in ORIENTING
+
+    tie = itertools.count()
+    heap: List[tuple] = []
+    kept: Dict[int, List[_Label]] = {}
+
+    def push(lab: _Label) -> None:
+        bucket = kept.setdefault(lab.node, [])
+        for old in bucket:
+            if (old.g <= lab.g + 1e-9 and old.tail <= lab.tail + 1e-9
+                    and (old.oriented or not lab.oriented)):
+                return
+        bucket.append(lab)
+        f = lab.g + w.end_not_3f * lab.tail + h_rate * math.dist(lab.point, goal)
+        heapq.heappush(heap, (f, next(tie), lab, False))
+
+    push(_Label(start_node, start, 0.0, 0.0, False, None))
+    expansions = 0
+    while heap:
+        f, _, lab, final = heapq.heappop(heap)
+        if final:
+            return _conduit(lab, goal, f, expansions)
+        expansions += 1
+        if expansions > w.max_expansions:
+            return None
+        if lab.node == goal_node:
+            g, tail, _ = traverse(lab, goal)
+            heapq.heappush(heap, (g + w.end_not_3f * tail, next(tie), lab, True))
+        here = vrs[lab.node]
+        for nb, portal in here.neighbours.items():
+            there = vrs[nb]
+            if there.type is RegionType.F0 and not allow_0f and nb != goal_node:
+                continue
+            g, tail, oriented = traverse(lab, portal.point)
+            g += w.v_region_change + (w.region_change if there.region != here.region else 0.0)
+            push(_Label(nb, portal.point, g, tail, oriented, lab))
+    return None
+
+
+def _conduit(lab: _Label, goal: Point2, cost: float, expansions: int) -> Conduit:
+    chain = []
+    while lab is not None:
+        chain.append(lab)
+        lab = lab.parent
+    chain.reverse()
+    nodes = [c.node for c in chain]
+    points = [c.point for c in chain] + [goal]
+    return Conduit(nodes, points, cost, False, expansions)

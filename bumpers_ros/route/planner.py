@@ -1,0 +1,144 @@
+"""The route planner of seed section 2.5: preprocess a map once, then answer queries.
+
+    planner = RoutePlanner(load_map('maps/hall_132.yaml'), radius=cfg.radius, d_max=cfg.d_max)
+    route = planner.plan((2.0, 2.0), (18.0, 2.0))     # a Route, or raises RouteRefusal
+    route.payload(goal_id='g1')                        # the bumpers/route/1 document
+
+Refusals (:class:`RouteRefusal`) carry a ``kind`` the node reports on /bumpers/events:
+``not_finite``, ``outside_map``, ``in_wall``, ``unreachable``.
+"""
+
+from dataclasses import dataclass
+import math
+import time
+from typing import List, Optional, Sequence, Tuple
+
+from bumpers_ros.route.centerline import route_through
+from bumpers_ros.route.conduit import Conduit, find_conduit
+from bumpers_ros.route.regions import RegionType
+from bumpers_ros.route.segments import build_segments, Segment
+from bumpers_ros.route.settings import Settings, settings_or_default
+from bumpers_ros.route.spatial import build_model, SpatialModel
+from bumpers_ros.world.map import Map
+
+Point2 = Tuple[float, float]
+ROUTE_SCHEMA = 'bumpers/route/1'
+
+
+class RouteRefusal(ValueError):
+    """A query the planner cannot answer; ``kind`` names the reason for the events topic."""
+
+    def __init__(self, kind: str, message: str):
+        self.kind = kind
+        super().__init__(message)
+
+
+@dataclass
+class Route:
+    """A planned route: the polyline, the conduit it follows and its segments."""
+
+    start: Point2
+    goal: Point2
+    points: List[Point2]
+    conduit: Conduit
+    segments: List[Segment]
+    model: SpatialModel
+    seconds: float
+
+    @property
+    def length(self) -> float:
+        return sum(math.dist(self.points[k], self.points[k + 1])
+                   for k in range(len(self.points) - 1))
+
+    @property
+    def crosses_0f(self) -> bool:
+        return self.conduit.crosses_0f or any(s.type is RegionType.F0 for s in self.segments)
+
+    def poses(self) -> List[Tuple[float, float, float]]:
+        """(x, y, yaw) at each vertex, yaw along the next leg (the last keeps the previous)."""
+        out = []
+        for k, p in enumerate(self.points):
+            q = self.points[k + 1] if k + 1 < len(self.points) else None
+            if q is None:
+                yaw = out[-1][2] if out else 0.0
+            else:
+                yaw = math.atan2(q[1] - p[1], q[0] - p[0])
+            out.append((p[0], p[1], yaw))
+        return out
+
+    def payload(self, goal_id: str) -> dict:
+        """The ``bumpers/route/1`` fields (docs/route.md; encode with bumpers_ros.payload)."""
+        m = self.model
+        vrs = m.vregions
+        return {
+            'goal_id': goal_id,
+            'frame_id': 'map',
+            'map': m.map.name,
+            'radius': round(m.radius, 4),
+            'd_max': round(m.d_max, 4),
+            'start': [round(v, 4) for v in self.start],
+            'goal': [round(v, 4) for v in self.goal],
+            'length': round(self.length, 4),
+            'crosses_0f': self.crosses_0f,
+            'conduit': [{'v_region': n, 'region': vrs[n].region, 'type': vrs[n].type.value,
+                         'wall': m.lines[vrs[n].line].wall_id} for n in self.conduit.nodes],
+            'path': [[round(x, 4), round(y, 4)] for x, y in self.points],
+            'segments': [s.as_dict() for s in self.segments],
+        }
+
+
+class RoutePlanner:
+    """Regions, V-areas and V-regions of one map (built once) and the route queries on them."""
+
+    def __init__(self, m: Map, radius: float, d_max: float,
+                 settings: Optional[Settings] = None):
+        self.settings = settings_or_default(settings)
+        t0 = time.perf_counter()
+        self.model = build_model(m, radius, d_max, self.settings.resolution,
+                                 self.settings.typing)
+        self.preprocess_seconds = time.perf_counter() - t0
+
+    @property
+    def map(self) -> Map:
+        return self.model.map
+
+    def check_point(self, what: str, p: Sequence[float]) -> Tuple[int, int]:
+        """Validate a start or goal; return its free cell or raise RouteRefusal."""
+        x, y = float(p[0]), float(p[1])
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise RouteRefusal('not_finite', f'{what} ({x}, {y}) is not a finite point')
+        m = self.model
+        if not m.raster.contains(x, y):
+            x0, y0, x1, y1 = m.map.bounds()
+            raise RouteRefusal('outside_map', f'{what} ({x:g}, {y:g}) lies outside the map '
+                               f'{m.map.name} (x {x0:g}..{x1:g}, y {y0:g}..{y1:g})')
+        if m.map.point_in_wall(x, y, m.radius):
+            raise RouteRefusal('in_wall', f'{what} ({x:g}, {y:g}) lies inside a wall or '
+                               f'closer than the robot radius {m.radius:.3f} m to one')
+        cell = m.nearest_free_cell(x, y, 2 * m.raster.res)
+        if cell is None:
+            raise RouteRefusal('in_wall', f'{what} ({x:g}, {y:g}) has no free space around it')
+        return cell
+
+    def plan(self, start: Sequence[float], goal: Sequence[float]) -> Route:
+        """Plan the easiest route (section 2.5.1) from start to goal, or raise RouteRefusal."""
+        t0 = time.perf_counter()
+        m = self.model
+        a = self.check_point('start', start)
+        b = self.check_point('goal', goal)
+        s, g = (float(start[0]), float(start[1])), (float(goal[0]), float(goal[1]))
+        if m.component[a] != m.component[b]:
+            raise RouteRefusal('unreachable', f'goal ({g[0]:g}, {g[1]:g}) cannot be reached '
+                               f'from ({s[0]:g}, {s[1]:g}): no free passage at least '
+                               f'{2 * m.radius:.3f} m wide joins them')
+        conduit = find_conduit(m, s, g, int(m.vregion_grid[a]), int(m.vregion_grid[b]),
+                               self.settings.search)
+        if conduit is None:
+            raise RouteRefusal('unreachable', f'no conduit of V-regions joins ({s[0]:g}, '
+                               f'{s[1]:g}) to ({g[0]:g}, {g[1]:g})')
+        points = route_through(m, conduit.nodes, conduit.points, conduit.crosses_0f)
+        if not points:
+            raise RouteRefusal('unreachable', f'no collision-free path through the conduit '
+                               f'from ({s[0]:g}, {s[1]:g}) to ({g[0]:g}, {g[1]:g})')
+        segments = build_segments(m, points, self.settings.route)
+        return Route(s, g, points, conduit, segments, m, time.perf_counter() - t0)

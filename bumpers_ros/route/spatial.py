@@ -1,0 +1,267 @@
+"""The preprocessed spatial model: regions, V-areas and V-regions of a map (seed 2.3-2.5).
+
+Built once per map (the route planner node does it at start-up):
+
+1. walls grown by R: a cell is *free* when its centre is at least R from every wall (2.5.1);
+2. regions: connected free cells with the same set of lines within D_max, typed (2.3);
+3. V-areas: connected free cells with the same nearest line (2.4, Figure 2.7), exact to the
+   raster: a cell's line is the nearest to its centre, so a point is misassigned only when it
+   lies within ``res / sqrt(2)`` (half a cell diagonal) of the equidistance border;
+4. V-regions: connected free cells with the same (region, V-area) pair (Figure 2.10), and the
+   adjacency graph between them, each shared border with a portal point the route passes.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+from shapely.geometry import box
+from shapely.ops import unary_union
+
+from bumpers_ros.route.components import label_components, neighbour_pairs
+from bumpers_ros.route.raster import build_raster, Line, Raster, straight_lines
+from bumpers_ros.route.regions import (classify, lines_in_range, Region, RegionType,
+                                       TypingRules)
+from bumpers_ros.world.map import Map
+
+Point2 = Tuple[float, float]
+
+
+@dataclass
+class Portal:
+    """The border shared by two adjacent V-regions and the point a route crosses it at."""
+
+    a: int
+    b: int
+    point: Point2
+    length: float
+
+
+@dataclass
+class VRegion:
+    """A V-area overlaid on a region (Figure 2.10): one region type, one nearest wall line."""
+
+    id: int
+    region: int
+    type: RegionType
+    line: int
+    cells: int
+    centroid: Point2
+    width: float = 0.0
+    neighbours: Dict[int, Portal] = field(default_factory=dict)
+
+
+@dataclass
+class SpatialModel:
+    """Everything the conduit search and the segmenter need about one map."""
+
+    map: Map
+    radius: float
+    d_max: float
+    lines: List[Line]
+    raster: Raster
+    free: np.ndarray           # bool grid: centre at least R from every wall
+    safe: np.ndarray           # bool grid: at least R + res (a straight step keeps R)
+    region_grid: np.ndarray    # int32 grid: region id, -1 off free space
+    varea_grid: np.ndarray     # int32 grid: V-area id, -1 off free space
+    vregion_grid: np.ndarray   # int32 grid: V-region id, -1 off free space
+    regions: List[Region]
+    varea_line: List[int]      # V-area id -> its line
+    vregions: List[VRegion]
+    component: np.ndarray      # int32 grid: connected component of free space
+
+    def cell(self, x: float, y: float) -> Tuple[int, int]:
+        j, i = self.raster.cell_of(x, y)
+        return int(j), int(i)
+
+    def nearest_free_cell(self, x: float, y: float, reach: float) -> Optional[Tuple[int, int]]:
+        """The free cell nearest to a point, within ``reach`` metres (None if there is none)."""
+        r = self.raster
+        j, i = self.cell(x, y)
+        if j >= 0 and self.free[j, i]:
+            return j, i
+        k = int(math.ceil(reach / r.res)) + 1
+        jc = min(max(int((y - r.y0) / r.res), 0), r.ny - 1)
+        ic = min(max(int((x - r.x0) / r.res), 0), r.nx - 1)
+        j0, j1, i0, i1 = max(0, jc - k), min(r.ny, jc + k + 1), max(0, ic - k), min(r.nx, ic + k + 1)
+        sub = self.free[j0:j1, i0:i1]
+        if not sub.any():
+            return None
+        jj, ii = np.nonzero(sub)
+        cx = r.x0 + (ii + i0 + 0.5) * r.res
+        cy = r.y0 + (jj + j0 + 0.5) * r.res
+        d = np.hypot(cx - x, cy - y)
+        best = int(np.argmin(d))
+        if d[best] > reach:
+            return None
+        return int(jj[best] + j0), int(ii[best] + i0)
+
+    def vregion_at(self, x: float, y: float) -> int:
+        """The V-region holding a point (-1 off free space)."""
+        j, i = self.cell(x, y)
+        return int(self.vregion_grid[j, i]) if j >= 0 else -1
+
+    def region_polygon(self, region_id: int):
+        """The region's outline as a shapely geometry (union of its cells' row runs)."""
+        return self._polygon(self.region_grid == region_id)
+
+    def vregion_polygon(self, vregion_id: int):
+        """The V-region's outline as a shapely geometry."""
+        return self._polygon(self.vregion_grid == vregion_id)
+
+    def _polygon(self, mask: np.ndarray):
+        r = self.raster
+        boxes = []
+        for j in np.nonzero(mask.any(axis=1))[0]:
+            row = np.concatenate([[False], mask[j], [False]]).astype(np.int8)
+            edges = np.nonzero(np.diff(row))[0]
+            for s, e in zip(edges[::2], edges[1::2]):
+                boxes.append(box(r.x0 + s * r.res, r.y0 + j * r.res,
+                                 r.x0 + e * r.res, r.y0 + (j + 1) * r.res))
+        return unary_union(boxes)
+
+    def summary(self) -> Dict[str, int]:
+        """Counts for logs and benchmarks."""
+        types = {t.value: 0 for t in RegionType}
+        for reg in self.regions:
+            types[reg.type.value] += 1
+        return {'lines': len(self.lines), 'cells': int(self.free.sum()),
+                'regions': len(self.regions), 'v_areas': len(self.varea_line),
+                'v_regions': len(self.vregions), **{f'regions_{k}': v for k, v in types.items()}}
+
+
+def build_model(m: Map, radius: float, d_max: float, res: float,
+                rules: TypingRules = TypingRules()) -> SpatialModel:
+    """Preprocess a map: raster, regions, V-areas, V-regions and their adjacency."""
+    lines = straight_lines(m)
+    r = build_raster(m, lines, d_max, res)
+    free = (r.dist >= radius) & ~r.inside
+    safe = (r.dist >= radius + res) & ~r.inside
+    component, _ = label_components(np.zeros(free.shape, dtype=np.int8), free)
+
+    # Regions: equal sets of lines in range (the Zobrist key), contiguous.
+    region_grid, n_regions = label_components(r.key, free)
+    regions = _describe_regions(r, lines, region_grid, n_regions, d_max, rules)
+
+    # V-areas: equal nearest line, contiguous.
+    varea_grid, n_vareas = label_components(r.nearest, free)
+    varea_line = _first_value(varea_grid, r.nearest, n_vareas)
+
+    # V-regions: the (region, V-area) product, contiguous.
+    product = region_grid.astype(np.int64) * max(n_vareas, 1) + varea_grid
+    vregion_grid, n_vr = label_components(product, free)
+    vr_region = _first_value(vregion_grid, region_grid, n_vr)
+    vr_line = _first_value(vregion_grid, r.nearest, n_vr)
+    counts = np.bincount(vregion_grid[free], minlength=n_vr)
+    gx, gy = np.meshgrid(r.xs, r.ys)
+    sx = np.bincount(vregion_grid[free], weights=gx[free], minlength=n_vr)
+    sy = np.bincount(vregion_grid[free], weights=gy[free], minlength=n_vr)
+    widths = _widths(vregion_grid, free, n_vr, res, d_max)
+    vregions = [VRegion(k, int(vr_region[k]), regions[int(vr_region[k])].type, int(vr_line[k]),
+                        int(counts[k]), (float(sx[k] / counts[k]), float(sy[k] / counts[k])),
+                        float(widths[k]))
+                for k in range(n_vr)]
+    for vr in vregions:
+        regions[vr.region].v_regions.append(vr.id)
+    for p in _portals(r, vregion_grid, free, safe):
+        vregions[p.a].neighbours[p.b] = p
+        vregions[p.b].neighbours[p.a] = Portal(p.b, p.a, p.point, p.length)
+    return SpatialModel(m, radius, d_max, lines, r, free, safe, region_grid, varea_grid,
+                        vregion_grid, regions, [int(v) for v in varea_line], vregions, component)
+
+
+def _first_value(labels: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """For each label 0..n-1, the value of ``values`` at one of its cells."""
+    out = np.zeros(n, dtype=np.int64)
+    mask = labels >= 0
+    out[labels[mask]] = values[mask]
+    return out
+
+
+def _describe_regions(r: Raster, lines: Sequence[Line], grid: np.ndarray, n: int,
+                      d_max: float, rules: TypingRules) -> List[Region]:
+    """Type every region from one of its cells' exact label; size, centroid and width."""
+    mask = grid >= 0
+    labels = grid[mask]
+    jj, ii = np.nonzero(mask)
+    rep = np.zeros(n, dtype=np.int64)
+    rep[labels] = np.arange(labels.size)
+    counts = np.bincount(labels, minlength=n)
+    cx = np.bincount(labels, weights=r.x0 + (ii + 0.5) * r.res, minlength=n)
+    cy = np.bincount(labels, weights=r.y0 + (jj + 0.5) * r.res, minlength=n)
+    widths = _widths(grid, mask, n, r.res, d_max)
+    regions = []
+    for k in range(n):
+        p = r.centre(int(jj[rep[k]]), int(ii[rep[k]]))
+        in_range = lines_in_range(lines, p, d_max)
+        rtype = classify(in_range, p, d_max, rules)
+        width = widths[k]
+        if rtype is RegionType.F1:
+            a, b = in_range
+            width = _line_gap(a, b)
+        regions.append(Region(k, rtype, tuple(sorted(ln.index for ln in in_range)),
+                              int(counts[k]), float(counts[k] * r.res * r.res), float(width),
+                              (float(cx[k] / counts[k]), float(cy[k] / counts[k]))))
+    return regions
+
+
+def _line_gap(a: Line, b: Line) -> float:
+    """Distance between two parallel lines (the width of a 1F hallway)."""
+    nx, ny = -a.direction[1], a.direction[0]
+    return abs((b.a[0] - a.a[0]) * nx + (b.a[1] - a.a[1]) * ny)
+
+
+def _widths(grid: np.ndarray, valid: np.ndarray, n: int, res: float, d_max: float) -> np.ndarray:
+    """Inscribed diameter of each labelled area, by repeated erosion (max ~D_max / res steps)."""
+    alive = valid.copy()
+    depth = np.zeros(grid.shape, dtype=np.int32)
+    for step in range(int(math.ceil(2 * d_max / res)) + 1):
+        core = alive.copy()
+        core[1:, :] &= alive[:-1, :] & (grid[1:, :] == grid[:-1, :])
+        core[:-1, :] &= alive[1:, :] & (grid[:-1, :] == grid[1:, :])
+        core[:, 1:] &= alive[:, :-1] & (grid[:, 1:] == grid[:, :-1])
+        core[:, :-1] &= alive[:, 1:] & (grid[:, :-1] == grid[:, 1:])
+        core[0, :] = core[-1, :] = False
+        core[:, 0] = core[:, -1] = False
+        if not core.any():
+            break
+        depth[core] = step + 1
+        alive = core
+    out = np.zeros(n, dtype=float)
+    np.maximum.at(out, grid[valid], depth[valid])
+    return (2 * out + 1) * res
+
+
+def _portals(r: Raster, grid: np.ndarray, free: np.ndarray, safe: np.ndarray) -> List[Portal]:
+    """One portal per pair of adjacent V-regions: the border point nearest the border's middle."""
+    u, w = neighbour_pairs(grid, free, equal=False)
+    if u.size == 0:
+        return []
+    flat = grid.ravel()
+    ga, gb = flat[u].astype(np.int64), flat[w].astype(np.int64)
+    lo, hi = np.minimum(ga, gb), np.maximum(ga, gb)
+    ju, iu = np.divmod(u, r.nx)
+    jw, iw = np.divmod(w, r.nx)
+    mx = r.x0 + ((iu + iw) / 2.0 + 0.5) * r.res
+    my = r.y0 + ((ju + jw) / 2.0 + 0.5) * r.res
+    ok = safe.ravel()[u] & safe.ravel()[w]
+    pair = lo * (int(flat.max()) + 1) + hi
+    uniq, inv = np.unique(pair, return_inverse=True)
+    m = uniq.size
+    n_all = np.bincount(inv, minlength=m)
+    n_ok = np.bincount(inv, weights=ok, minlength=m)
+    use = np.where(n_ok[inv] > 0, ok, True)         # prefer border cells with clearance R + res
+    wsum = np.bincount(inv, weights=use, minlength=m)
+    ax = np.bincount(inv, weights=mx * use, minlength=m) / wsum
+    ay = np.bincount(inv, weights=my * use, minlength=m) / wsum
+    d = np.hypot(mx - ax[inv], my - ay[inv]) + np.where(use, 0.0, 1e9)
+    order = np.lexsort((d, inv))
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = inv[order][1:] != inv[order][:-1]
+    pick = order[first]
+    portals = []
+    for k, idx in zip(inv[pick], pick):
+        portals.append(Portal(int(lo[idx]), int(hi[idx]), (float(mx[idx]), float(my[idx])),
+                              float(n_all[k] * r.res)))
+    return portals

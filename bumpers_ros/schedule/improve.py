@@ -1,0 +1,292 @@
+"""Tour improvement after the search: 2-opt and Or-opt moves that keep every window.
+
+The search of section 4.2.1 builds a feasible visiting order one prefix at a time; on the
+workstation problems of section 6.2 such an order still has crossings and detours. This phase
+shortens it with classic local search (2-opt reversals, Or-opt moves of one to three visits)
+and accepts a move only when the new order still meets every execution window (section 4.4).
+
+Each move is checked in constant time with segment summaries (duration, earliest, latest):
+for a run of visits entered at time ``t`` the run is feasible iff ``t <= latest`` and it is
+left at ``max(t, earliest) + duration``; summaries concatenate, so the reversed run of a 2-opt
+move and the shifted run of an Or-opt move grow by one visit per step (lexicographic search).
+A visit with several windows is held, for one pass, to the window its current start time
+lies in; any order that meets those windows meets the original ones.
+
+Semantics (the scheduler's itinerary uses the same ones): travel from place ``a`` to ``b``
+takes ``travel(a, b)``; a visit starts at the earliest time in one of its windows that is no
+earlier than the arrival (waiting if it arrives early), takes ``duration[p]`` and the robot
+leaves at once. A window ``(lo, hi)`` bounds the start (``must_finish=True``: the end) of the
+visit. A place without windows (missing or empty entry) may be visited at any time.
+"""
+
+import math
+from typing import Callable, List, Mapping, Optional, Sequence, Tuple
+
+Window = Tuple[float, float]
+Summary = Tuple[float, float, float, bool]   # duration, earliest, latest, feasible
+
+DEFAULT_MAX_PASSES = 5
+_EPS = 1e-9
+_OR_OPT_SIZES = (1, 2, 3)
+
+
+def visit_times(sequence: Sequence[str], start: str, start_time: float,
+                travel: Callable[[str, str], float], duration: Mapping[str, float],
+                windows: Mapping[str, Sequence[Window]], *,
+                must_finish: bool = False) -> Optional[List[float]]:
+    """Start time of each visit of ``sequence``, each as early as allowed; None if one is late."""
+    times, here, now = [], start, start_time
+    for place in sequence:
+        now += travel(here, place)
+        begin = _earliest_start(now, duration.get(place, 0.0), windows.get(place) or (),
+                                must_finish)
+        if begin is None:
+            return None
+        times.append(begin)
+        now = begin + duration.get(place, 0.0)
+        here = place
+    return times
+
+
+def sequence_length(sequence: Sequence[str], start: str,
+                    travel: Callable[[str, str], float]) -> float:
+    """Total travel of the open tour from ``start`` through ``sequence`` (no return leg)."""
+    total, here = 0.0, start
+    for place in sequence:
+        total += travel(here, place)
+        here = place
+    return total
+
+
+def improve_sequence(sequence: List[str], start: str, start_time: float,
+                     travel: Callable[[str, str], float], duration: Mapping[str, float],
+                     windows: Mapping[str, Sequence[Window]], *, must_finish: bool = False,
+                     max_passes: int = DEFAULT_MAX_PASSES) -> List[str]:
+    """Return a visiting order of the same places, no longer, that still meets every window.
+
+    Bounded work: each pass tries O(n^2) 2-opt and O(n^2) Or-opt moves; at most
+    ``max_passes`` passes. An order that already misses a window is returned unchanged.
+    """
+    order = list(sequence)
+    if len(order) < 2:
+        return order
+    kwargs = {'must_finish': must_finish}
+    times = visit_times(order, start, start_time, travel, duration, windows, **kwargs)
+    if times is None:
+        return order
+    before = sequence_length(order, start, travel)
+    keys = list(dict.fromkeys([start] + order))
+    index = {key: k for k, key in enumerate(keys)}
+    visited = set(order)
+    matrix = [[0.0 if a == b else travel(a, b) if b in visited else math.inf for b in keys]
+              for a in keys]
+    # Route of visit ids: 0 is the start, visit v (1..n) is order[v - 1]; place[v] its key.
+    place = [index[start]] + [index[p] for p in order]
+    dur = [0.0] + [float(duration.get(p, 0.0)) for p in order]
+    route = list(range(len(place)))
+    for _ in range(max(0, max_passes)):
+        names = [order[v - 1] for v in route[1:]]
+        times = visit_times(names, start, start_time, travel, duration, windows, **kwargs)
+        if times is None:          # cannot happen: every accepted move was checked
+            break
+        nodes: List[Summary] = [(0.0, start_time, start_time, True)] + [None] * len(order)
+        for v, name, begin in zip(route[1:], names, times):
+            lo, hi = _window_holding(begin, dur[v], windows.get(name) or (), must_finish)
+            nodes[v] = (dur[v], lo, hi, lo <= hi)
+        search = _LocalSearch(route, place, nodes, matrix, start_time)
+        changed = search.two_opt()
+        changed = search.or_opt() or changed
+        route = search.route
+        if not changed:
+            break
+    result = [order[v - 1] for v in route[1:]]
+    if (sequence_length(result, start, travel) > before
+            or visit_times(result, start, start_time, travel, duration, windows,
+                           **kwargs) is None):
+        return order               # rounding disagreed with the summaries: keep the input
+    return result
+
+
+def _earliest_start(arrival: float, length: float, windows: Sequence[Window],
+                    must_finish: bool) -> Optional[float]:
+    """Earliest start no earlier than ``arrival`` inside one of ``windows``; None if none."""
+    if not windows:
+        return arrival
+    for lo, hi in sorted(windows):
+        begin = max(arrival, lo)
+        if begin <= (hi - length if must_finish else hi):
+            return begin
+    return None
+
+
+def _window_holding(begin: float, length: float, windows: Sequence[Window],
+                    must_finish: bool) -> Tuple[float, float]:
+    """Find the window (as bounds on the start) that holds a visit starting at ``begin``."""
+    if not windows:
+        return -math.inf, math.inf
+    for lo, hi in sorted(windows):
+        last = hi - length if must_finish else hi
+        if lo <= begin <= last:
+            return lo, last
+    return begin, begin            # unreachable for times from visit_times
+
+
+def _cat(first: Summary, second: Summary, gap: float) -> Summary:
+    """Summary of run ``first`` followed, ``gap`` of travel later, by run ``second``."""
+    d1, e1, l1, ok1 = first
+    d2, e2, l2, ok2 = second
+    lead = d1 + gap
+    return (lead + d2, max(e1, e2 - lead), min(l1, l2 - lead),
+            ok1 and ok2 and e1 + lead <= l2)
+
+
+class _LocalSearch:
+    """One pass of window-checked 2-opt and Or-opt over a route of visit ids."""
+
+    def __init__(self, route: List[int], place: List[int], nodes: List[Summary],
+                 matrix: List[List[float]], start_time: float):
+        self.route, self.place, self.nodes, self.matrix = route, place, nodes, matrix
+        self.start_time = start_time
+        self._refresh()
+
+    def _refresh(self) -> None:
+        """Recompute per-position places, summaries, prefix/suffix summaries and lengths."""
+        r, m = self.route, self.matrix
+        self.at = at = [self.place[v] for v in r]           # place (matrix index) by position
+        self.sm = sm = [self.nodes[v] for v in r]           # visit summary by position
+        last = len(r) - 1
+        self.pre = pre = [sm[0]] * (last + 1)
+        self.cum = cum = [0.0] * (last + 1)
+        for k in range(1, last + 1):
+            gap = m[at[k - 1]][at[k]]
+            pre[k] = _cat(pre[k - 1], sm[k], gap)
+            cum[k] = cum[k - 1] + gap
+        self.suf = suf = [sm[last]] * (last + 2)
+        for k in range(last - 1, 0, -1):
+            suf[k] = _cat(sm[k], suf[k + 1], m[at[k]][at[k + 1]])
+
+    def _meets(self, summary: Summary) -> bool:
+        return summary[3] and self.start_time <= summary[2]
+
+    def two_opt(self) -> bool:
+        """Reverse runs ``route[i..j]`` where that shortens the tour and keeps the windows."""
+        changed = False
+        last = len(self.route) - 1
+        m, t0 = self.matrix, self.start_time
+        for i in range(1, last):
+            at, sm, cum = self.at, self.sm, self.cum
+            row_a, p_i = m[at[i - 1]], at[i]
+            hd, he, hl, hok = self.pre[i - 1]
+            rd, re, rl, rok = sm[i]
+            rev_len, base = 0.0, row_a[p_i] - cum[i]
+            best, best_j = -_EPS, None
+            for j in range(i + 1, last + 1):
+                p_j = at[j]
+                step = m[p_j][at[j - 1]]
+                rev_len += step
+                nd, ne, nl, nok = sm[j]             # rev = visit j, then the old rev
+                lead = nd + step
+                rok = rok and nok and ne + lead <= rl
+                rd, re, rl = lead + rd, max(ne, re - lead), min(nl, rl - lead)
+                lead = hd + row_a[p_j]               # joined = head, then rev
+                jl = min(hl, rl - lead)
+                if not (rok and hok and he + lead <= rl and t0 <= jl):
+                    break                            # later j only start the reversal later
+                gain = row_a[p_j] + rev_len - base - cum[j]
+                if j < last:
+                    p_n = at[j + 1]
+                    gain += m[p_i][p_n] - m[p_j][p_n]
+                if gain < best:
+                    joined = (lead + rd, max(he, re - lead), jl, True)
+                    if j < last:
+                        joined = _cat(joined, self.suf[j + 1], m[p_i][at[j + 1]])
+                    if self._meets(joined):
+                        best, best_j = gain, j
+            if best_j is not None:
+                r = self.route
+                self.route = r[:i] + r[i:best_j + 1][::-1] + r[best_j + 1:]
+                self._refresh()
+                changed = True
+        return changed
+
+    def or_opt(self) -> bool:
+        """Move runs of one to three visits elsewhere where that shortens and keeps windows."""
+        changed = False
+        for size in _OR_OPT_SIZES:
+            i = 1
+            while i + size - 1 <= len(self.route) - 1:
+                if self._move_run(i, size):
+                    changed = True
+                i += 1
+        return changed
+
+    def _move_run(self, i: int, size: int) -> bool:
+        """Best window-keeping move of ``route[i..i+size-1]``; applied if it shortens."""
+        at, sm, m, t0 = self.at, self.sm, self.matrix, self.start_time
+        last = len(at) - 1
+        f, g = i, i + size - 1                        # first and last position of the run
+        run = sm[f]
+        for k in range(f + 1, g + 1):
+            run = _cat(run, sm[k], m[at[k - 1]][at[k]])
+        if not run[3]:
+            return False
+        p_f, p_g, p_b = at[f], at[g], at[f - 1]
+        row_g = m[p_g]
+        cut = m[p_b][p_f] + (row_g[at[g + 1]] if g < last else 0.0)
+        bridge = m[p_b][at[g + 1]] if g < last else 0.0
+        best, best_at = -_EPS, None
+        if g < last:                                  # forward: after position j > g
+            hd, he, hl, hok = self.pre[f - 1]
+            lead0 = hd + bridge
+            md, me, ml, mok = sm[g + 1]
+            for j in range(g + 1, last + 1):
+                p_j = at[j]
+                if j > g + 1:
+                    nd, ne, nl, nok = sm[j]
+                    lead = md + m[at[j - 1]][p_j]
+                    mok = mok and nok and me + lead <= nl
+                    md, me, ml = lead + nd, max(me, ne - lead), min(ml, nl - lead)
+                jl = min(hl, ml - lead0)
+                if not (mok and hok and he + lead0 <= ml and t0 <= jl):
+                    break                             # the run's old place is already late
+                gain = bridge + m[p_j][p_f] - cut
+                if j < last:
+                    p_n = at[j + 1]
+                    gain += row_g[p_n] - m[p_j][p_n]
+                if gain < best:
+                    joined = (lead0 + md, max(he, me - lead0), jl, True)
+                    whole = _cat(joined, run, m[p_j][p_f])
+                    if j < last:
+                        whole = _cat(whole, self.suf[j + 1], row_g[at[j + 1]])
+                    if self._meets(whole):
+                        best, best_at = gain, j
+        # Backward: before position j < f. The run r[j..f-1] it jumps over is summarised
+        # lazily, only as far down as a candidate needs it.
+        mid, mid_from = None, f
+        tail = self.suf[g + 1] if g < last else None
+        for j in range(f - 1, 0, -1):
+            p_j = at[j]
+            gain = bridge + m[at[j - 1]][p_f] + row_g[p_j] - cut - m[at[j - 1]][p_j]
+            if gain >= best:
+                continue
+            while mid_from > j:
+                mid_from -= 1
+                k = mid_from
+                mid = sm[k] if mid is None else _cat(sm[k], mid, m[at[k]][at[k + 1]])
+            whole = _cat(_cat(self.pre[j - 1], run, m[at[j - 1]][p_f]), mid, row_g[p_j])
+            if tail is not None:
+                whole = _cat(whole, tail, m[at[f - 1]][at[g + 1]])
+            if self._meets(whole):
+                best, best_at = gain, -j
+        if best_at is None:
+            return False
+        r = self.route
+        moved = r[f:g + 1]
+        if best_at > 0:
+            j = best_at
+            self.route = r[:f] + r[g + 1:j + 1] + moved + r[j + 1:]
+        else:
+            j = -best_at
+            self.route = r[:j] + moved + r[j:f] + r[g + 1:]
+        self._refresh()
+        return True

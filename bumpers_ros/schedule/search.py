@@ -1,0 +1,562 @@
+"""Best-first search over schedule prefixes (section 4.2.1) with ready-task thinning (4.2.2).
+
+The front holds at most max(4, ln N^2) prefixes; each expansion keeps its best max(2, ln N)
+extensions on the front and puts the others, and anything the front overflows, on a backup
+queue of bounded size that the search falls back on when the front runs dry. The SDA gives
+the ready tasks with their numbers; thinning keeps the tasks with dependents, the two
+nearest deadlines, the two smallest state transitions and the two least slacks; critics
+(section 4.7.3) prune and re-weight. Domain-independent: all state questions go to the
+state objects through the problem's domain.
+"""
+
+from dataclasses import dataclass, field
+import heapq
+import itertools
+import math
+import time as _time
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+from bumpers_ros.schedule.critics import CriticBoard
+from bumpers_ros.schedule.rating import estimated_total_time, expansion_score, Features, Weights
+from bumpers_ros.schedule.resources import ActiveRestriction, Transition, World
+from bumpers_ros.schedule.sda import SDA, SDAState
+
+INF = math.inf
+EPS = 1e-6
+
+
+@dataclass
+class SearchOptions:
+    """Search limits (defaults from section 4.2.1) and switches."""
+
+    front: Optional[int] = None          # max(4, ln N^2)
+    bushiness: Optional[int] = None      # max(2, ln N)
+    backup: Optional[int] = None         # max(4, ln N^2) x backup_factor
+    backup_factor: int = 8
+    thin: int = 2                        # per thinning criterion (section 4.2.2)
+    max_expansions: Optional[int] = None  # 20 N + 200
+    weights: Weights = field(default_factory=Weights)
+
+    def limits(self, n: int) -> Tuple[int, int, int, int]:
+        """(front, bushiness, backup, max_expansions) for a problem of n tasks."""
+        log_n = math.log(max(n, 1))
+        front = self.front or max(4, int(math.ceil(2.0 * log_n)))
+        bush = self.bushiness or max(2, int(math.ceil(log_n)))
+        backup = self.backup or max(4, int(math.ceil(2.0 * log_n))) * self.backup_factor
+        budget = self.max_expansions or 20 * n + 200
+        return front, bush, backup, budget
+
+
+@dataclass
+class StepRecord:
+    """One task placed on a prefix: its transition, times, numbers and reasons."""
+
+    task: int
+    transition: Transition
+    arrive: float
+    start: float
+    end: float
+    numbers: Tuple[float, float, float, float]   # prereq delay, state delay, deadline, RTT
+    reasons: Tuple[str, ...]
+    notes: Tuple[str, ...] = ()
+
+
+class Prefix:
+    """A schedule prefix: parent link (no copied step list), world, SDA state, rating."""
+
+    __slots__ = ('parent', 'step', 'world', 'sda', 'now', 'done', 'features', 'score',
+                 'serial', 'pending')
+
+    def __init__(self, parent, step, world, sda, now, done, features, pending):
+        self.parent, self.step, self.world, self.sda = parent, step, world, sda
+        self.now, self.done, self.features, self.pending = now, done, features, pending
+        self.score, self.serial = 0.0, 0
+
+    def steps(self) -> List[StepRecord]:
+        """The steps from the first to this prefix's last."""
+        out, node = [], self
+        while node is not None and node.step is not None:
+            out.append(node.step)
+            node = node.parent
+        return out[::-1]
+
+
+@dataclass
+class Candidate:
+    """A ready task as the SDA reports it for one prefix."""
+
+    task: int
+    transition: Transition
+    arrive: float
+    ready: float
+    start: float
+    end: float
+    due: float
+    due_kind: str                 # 'absolute' | 'relative'
+    prereq_delay: float
+    reasons: List[str] = field(default_factory=list)
+    rtt: float = 0.0
+    child: Optional[Prefix] = None
+
+
+@dataclass
+class SearchOutcome:
+    """What the search found and how hard it worked."""
+
+    prefix: Optional[Prefix]
+    reason: str
+    stats: Dict[str, object]
+
+
+class Searcher:
+    """One search over a problem's SDA and domain."""
+
+    def __init__(self, sda: SDA, domain, start_time: float, options: SearchOptions,
+                 trace: Optional[Callable[[str], None]] = None):
+        self.sda, self.domain, self.t0, self.options = sda, domain, start_time, options
+        self.trace = trace
+        self.board = CriticBoard(initial=options.weights)
+        self.weights = self.board.weights()
+        self.serial = itertools.count()
+        self.failures: Dict[str, int] = {}
+        n = len(sda)
+        self.tasks = sda.tasks
+        self.dur_lo = [t.duration.lower for t in self.tasks]
+        self.has_pos = bool(sda.pos)
+        self.verbose = n <= 30
+        self.sampled = 0.0
+        self.fast = (not sda.pos and not any(sda.conditionals)
+                     and all(len(t.window.windows) == 1 for t in self.tasks)
+                     and hasattr(domain, 'vector_delays'))
+        if self.fast:
+            import numpy
+            self.np = numpy
+            self.v_open = numpy.array([t.window.opens for t in self.tasks], dtype=float)
+            self.v_due = numpy.array([t.window.deadline for t in self.tasks], dtype=float)
+            self.v_dur = numpy.array(self.dur_lo, dtype=float)
+
+    # --- the SDA's view of one prefix ---------------------------------------------------
+
+    def ready(self, prefix: Prefix) -> Tuple[List[Candidate], Optional[Tuple[str, str]]]:
+        """Ready tasks of a prefix (thinned), or a dead end (critic kind, message)."""
+        if self.fast:
+            return self._ready_fast(prefix)
+        sda, state, now = self.sda, prefix.sda, prefix.now
+        schedulable, counts = [], []
+        for j in prefix.pending:
+            cd = sda.countdown(state, j) if sda.column[j] else (-INF, INF, '')
+            if cd is not None:
+                schedulable.append(j)
+                counts.append(cd)
+        if not schedulable:
+            return [], ('resource', 'no task is schedulable (waiting on each other)')
+        transitions = self.domain.transitions(prefix.world, now,
+                                              [self.tasks[j] for j in schedulable])
+        out, blocked = [], []
+        for j, (ready, due_rel, by), tr in zip(schedulable, counts, transitions):
+            task = self.tasks[j]
+            if tr is None:
+                blocked.append(task.name)
+                continue
+            arrive = now + tr.lower
+            start = task.window.earliest_start(max(arrive, ready), task.duration.lower)
+            if start is None:
+                self._fail(task.name)
+                return [], ('impending-deadline',
+                            f'{task.name} can no longer be done inside its window '
+                            f'(ends {task.window.deadline:g})')
+            end = start + task.duration.lower
+            due_abs = task.window.deadline_for(start)
+            due, kind = (due_rel, 'relative') if due_rel < due_abs else (due_abs, 'absolute')
+            if end > due + EPS:
+                self._fail(task.name)
+                return [], ('impending-deadline',
+                            f'{task.name} cannot be done by its deadline {due:g} '
+                            f'(earliest {end:g})')
+            opens = task.window.earliest_start(now, 0.0)
+            wait_ready = max(ready, now if opens is None else opens)
+            out.append(Candidate(j, tr, arrive, ready, start, end, due, kind,
+                                 max(0.0, wait_ready - now)))
+        if not out:
+            return [], ('resource', 'no legal state transition into any ready task '
+                        f'({", ".join(blocked[:5])})')
+        self.sampled = sum(c.end - now for c in out) / len(out)
+        return self.thin(out, now), None
+
+    def _ready_fast(self, prefix: Prefix) -> Tuple[List[Candidate], Optional[Tuple[str, str]]]:
+        """The same for problems without POs and with one window per task, vectorized."""
+        np = self.np
+        now = prefix.now
+        idx = np.fromiter(prefix.pending, dtype=np.int64, count=len(prefix.pending))
+        delay = self.domain.vector_delays(prefix.world, idx)
+        arrive = now + delay
+        start = np.maximum(arrive, self.v_open[idx])
+        end = start + self.v_dur[idx]
+        due = self.v_due[idx]
+        late = end > due + EPS
+        if late.any():
+            j = int(idx[int(np.argmax(late))])
+            self._fail(self.tasks[j].name)
+            return [], ('impending-deadline',
+                        f'{self.tasks[j].name} cannot be done by its deadline '
+                        f'{self.v_due[j]:g} (earliest {float(end[np.argmax(late)]):g})')
+        self.sampled = float(np.mean(end - now))
+        k = self.options.thin
+        picks: Dict[int, List[str]] = {}
+        if len(idx) == 1:
+            picks[0] = ['only-choice']
+        else:
+            for reason, key in (('closest-dl', due), ('min-state-change', delay),
+                                ('best-dd', due - end)):
+                m = min(k, len(idx))
+                order = np.argpartition(key, m - 1)[:m] if len(idx) > m else range(len(idx))
+                for p in order:
+                    picks.setdefault(int(p), []).append(reason)
+        out = []
+        for p, reasons in sorted(picks.items()):
+            j = int(idx[p])
+            tr = self.domain.transitions(prefix.world, now, [self.tasks[j]])[0]
+            opens = float(self.v_open[j])
+            out.append(Candidate(j, tr, float(arrive[p]), -INF, float(start[p]), float(end[p]),
+                                 float(due[p]), 'absolute', max(0.0, opens - now), reasons))
+        return out, None
+
+    def thin(self, cands: List[Candidate], now: float) -> List[Candidate]:
+        """Section 4.2.2: keep dependents, nearest deadlines, smallest delays, least slack."""
+        k = self.options.thin
+        if len(cands) == 1:
+            cands[0].reasons.append('only-choice')
+            return cands
+        keep: Dict[int, Candidate] = {}
+
+        def mark(items, reason):
+            for c in items:
+                c.reasons.append(reason)
+                keep[c.task] = c
+        mark([c for c in cands if self.sda.dependents[c.task]], 'dependents')
+        finite = [c for c in cands if math.isfinite(c.due)]
+        mark(sorted(finite, key=lambda c: c.due)[:k], 'closest-dl')
+        mark(sorted(cands, key=lambda c: c.transition.lower)[:k], 'min-state-change')
+        mark(sorted(finite, key=lambda c: c.due - c.end)[:k], 'best-dd')
+        if not keep:
+            mark(cands[:k], 'first')
+        return sorted(keep.values(), key=lambda c: c.task)
+
+    # --- children -------------------------------------------------------------------------
+
+    def make_child(self, prefix: Prefix, c: Candidate) -> Prefix:
+        """Extend a prefix with a candidate: update the world and the SDA."""
+        task = self.tasks[c.task]
+        world = prefix.world
+        # Releases by this task come first (the task may need the released resource).
+        released = [a for a in world.restrictions
+                    if a.restriction.release == ('task', task.name)]
+        if released:
+            world = world.evolve(restrictions=[a for a in world.restrictions
+                                               if a not in released])
+        world = task.state.update(world, c.start, c.end, c.transition, self.domain)
+        sda_state, triggered, notes = self.sda.schedule(prefix.sda, c.task, c.end)
+        if triggered:
+            extra = []
+            for r, since in triggered:
+                until = INF
+                if r.release and r.release[0] == 'rel-time':
+                    until = since + float(r.release[1])
+                elif r.release and r.release[0] == 'abs-time':
+                    until = float(r.release[1])
+                extra.append(ActiveRestriction(r, since, until))
+            world = world.evolve(restrictions=world.restrictions + tuple(extra))
+        world = world.expire(c.end)
+        pending = [j for j in prefix.pending
+                   if j != c.task and j not in sda_state.finished
+                   and j not in sda_state.evaporated] \
+            if (notes or len(sda_state.finished) != len(prefix.sda.finished) + 1) else \
+            [j for j in prefix.pending if j != c.task]
+        step = StepRecord(c.task, c.transition, c.arrive, c.start, c.end,
+                          (c.prereq_delay, c.transition.lower, c.due - prefix.now, c.rtt),
+                          tuple(c.reasons), tuple(notes))
+        child = Prefix(prefix, step, world, sda_state, c.end, prefix.done + 1, None, pending)
+        child.serial = next(self.serial)
+        return child
+
+    def dead_end(self, prefix: Prefix) -> Optional[Tuple[str, str]]:
+        """Update-deadline check: can every remaining task still meet its deadline?
+
+        Uses the domain's optimistic transitions (lower bounds), the countdowns of finished
+        prerequisites and chains through unfinished ones; returns (column, message).
+        """
+        pending = prefix.pending
+        if not pending:
+            return None
+        if self.fast:
+            np = self.np
+            idx = np.fromiter(pending, dtype=np.int64, count=len(pending))
+            start = np.maximum(prefix.now + self.domain.vector_delays(prefix.world, idx,
+                                                                       optimistic=True),
+                               self.v_open[idx])
+            late = start + self.v_dur[idx] > self.v_due[idx] + EPS
+            if not late.any():
+                return None
+            j = int(idx[int(np.argmax(late))])
+            self._fail(self.tasks[j].name)
+            return 'absolute', (f'{self.tasks[j].name} can no longer meet its deadline '
+                                f'{self.v_due[j]:g}')
+        tasks = [self.tasks[j] for j in pending]
+        opt = self.domain.optimistic_delays(prefix.world, tasks)
+        now, sda, state = prefix.now, self.sda, prefix.sda
+        earliest: Dict[int, float] = {}
+        for j, task, d in zip(pending, tasks, opt):
+            base = now + d
+            due_rel, kind = INF, 'absolute'
+            if self.has_pos and sda.column[j]:
+                base, due_rel = self._chain_bound(prefix, j, base, earliest)
+            if base == INF:
+                continue
+            start = task.window.earliest_start(base, task.duration.lower)
+            if start is None:
+                self._fail(task.name)
+                return 'absolute', (f'{task.name} can no longer be done inside its window '
+                                    f'(earliest {base:g}, ends {task.window.deadline:g})')
+            end = start + task.duration.lower
+            if end > due_rel + EPS:
+                self._fail(task.name)
+                return 'relative', (f'{task.name} misses a relative deadline at {due_rel:g} '
+                                    f'(earliest {end:g})')
+        return None
+
+    def _chain_bound(self, prefix: Prefix, j: int, base: float,
+                     memo: Dict[int, float]) -> Tuple[float, float]:
+        """Earliest start of j through its POs, and its relative due time."""
+        sda, state = self.sda, prefix.sda
+        due = INF
+        stack = [(j, False)]
+        while stack:
+            node, expanded = stack.pop()
+            if node in memo and not expanded:
+                continue
+            waiting = []
+            b = base if node == j else prefix.now
+            for k in sda.column[node]:
+                if not sda.is_active(state, k):
+                    continue
+                i = sda.po_ends[k][0]
+                po = sda.pos[k]
+                end = state.finished.get(i)
+                if end is not None:
+                    b = max(b, end + po.delay)
+                    if node == j:
+                        due = min(due, end + po.deadline)
+                elif i not in state.evaporated:
+                    if i in memo:
+                        b = max(b, memo[i] + self.dur_lo[i] + po.delay)
+                    else:
+                        waiting.append(i)
+            if waiting and not expanded:
+                stack.append((node, True))
+                stack.extend((i, False) for i in waiting)
+                continue
+            memo[node] = max(b, self.tasks[node].window.opens)
+        return memo[j], due
+
+    # --- rating ---------------------------------------------------------------------------
+
+    def rtt(self, prefix: Prefix, cands: List[Candidate]) -> None:
+        """Resource tour time over the ready tasks starting with each candidate (4.7.2)."""
+        if len(cands) == 1:
+            cands[0].rtt = cands[0].transition.lower
+            return
+        tasks = [self.tasks[c.task] for c in cands]
+        for k, c in enumerate(cands):
+            others = tasks[:k] + tasks[k + 1:]
+            c.rtt = c.transition.lower + self.domain.tour_time(c.child.world, c.end, others)
+
+    def rate(self, prefix: Prefix, c: Candidate, sampled: float) -> None:
+        """Attach Features and the Figure 6.1 score to the candidate's child."""
+        child = c.child
+        remaining = len(child.pending)
+        ett = estimated_total_time(child.now, self.t0, child.done, remaining, sampled)
+        parent_ett = prefix.features.ett if prefix.features else ett
+        waste = max(0.0, c.prereq_delay - c.transition.lower)
+        deadline = c.due - prefix.now - self.dur_lo[c.task] - waste
+        child.features = Features(c.prereq_delay, c.transition.lower, deadline, c.rtt,
+                                  self.sda.dependents[c.task],
+                                  self.domain.score(prefix.world, self.tasks[c.task]),
+                                  ett, parent_ett - ett)
+        child.score = expansion_score(child.features, self.weights)
+
+    def _fail(self, name: str) -> None:
+        self.failures[name] = self.failures.get(name, 0) + 1
+
+    def _say(self, text: str) -> None:
+        if self.trace is not None:
+            self.trace(text)
+
+    # --- the search loop ----------------------------------------------------------------
+
+    def run(self) -> SearchOutcome:
+        """Search until a complete schedule is found or the space is exhausted."""
+        sda = self.sda
+        n = len(sda)
+        front_max, bush, backup_max, budget = self.options.limits(n)
+        cpu0 = _time.process_time()
+        root = Prefix(None, None, self.domain.initial_world, sda.initial(), self.t0, 0, None,
+                      sda.pending(sda.initial()))
+        stats = {'prefixes_expanded': 0, 'backtracks': 0, 'prefixes_generated': 1,
+                 'front_size': front_max, 'bushiness': bush, 'backup_size': backup_max,
+                 'dropped': 0}
+        for line in self.weights.lines():
+            self._say(line)
+        if not root.pending:
+            return self._outcome(root, '', stats, cpu0)
+        bad = self.dead_end(root)
+        if bad:
+            return self._outcome(None, f'infeasible: {bad[1]}', stats, cpu0)
+        front: List[Prefix] = [root]
+        backup: List[Tuple[float, int, Prefix]] = []      # min-heap on (score, serial)
+        last = None
+        reason = 'infeasible: no schedule meets every constraint'
+        while True:
+            if not front:
+                if not backup:
+                    break
+                best = max(backup, key=lambda e: (e[0], -e[1]))
+                backup.remove(best)
+                heapq.heapify(backup)
+                front.append(best[2])
+            if stats['prefixes_expanded'] >= budget:
+                reason = f'infeasible: search budget of {budget} expansions exhausted'
+                break
+            k = max(range(len(front)), key=lambda i: (front[i].score, -front[i].serial))
+            prefix = front.pop(k)
+            stats['prefixes_expanded'] += 1
+            if last is not None and prefix.parent is not last:
+                stats['backtracks'] += 1
+            last = prefix
+            it = stats['prefixes_expanded']
+            self._say(f'|{it}|')
+            if self.verbose and self.trace:
+                self._trace_prefix(prefix)
+            children, critic = self.expand(prefix)
+            changed = False
+            if critic:
+                column, message = critic
+                self._say(f'Dead end ({column}): {message}')
+                reason = f'infeasible: {message}'
+            if self.board.tick():
+                changed = True
+            if critic and critic[0] in ('absolute', 'relative', 'resource'):
+                kind = {'absolute': 'deadline', 'relative': 'deadline'}.get(critic[0],
+                                                                              'resource')
+                changed = self.board.fire(kind, critic[0]) or changed
+            if changed:
+                self.weights = self.board.weights()
+                for p in front:
+                    if p.features:
+                        p.score = expansion_score(p.features, self.weights)
+                backup = [(expansion_score(p.features, self.weights) if p.features else s,
+                           serial, p) for s, serial, p in backup]
+                heapq.heapify(backup)
+                self._say('\n'.join(self.weights.lines()))
+            stats['prefixes_generated'] += len(children)
+            complete = [c for c in children if not c.pending]
+            if complete:
+                best = max(complete, key=lambda p: (p.score, -p.serial))
+                return self._outcome(best, '', stats, cpu0)
+            children.sort(key=lambda p: (-p.score, p.serial))
+            keep, spill = children[:bush], children[bush:]
+            front.extend(keep)
+            if len(front) > front_max:
+                front.sort(key=lambda p: (-p.score, p.serial))
+                spill.extend(front[front_max:])
+                del front[front_max:]
+            for p in spill:
+                heapq.heappush(backup, (p.score, p.serial, p))
+            while len(backup) > backup_max:
+                heapq.heappop(backup)
+                stats['dropped'] += 1
+        if self.failures:
+            worst = sorted(self.failures.items(), key=lambda kv: -kv[1])[:3]
+            reason += ' (most failed: ' + ', '.join(f'{k} x{v}' for k, v in worst) + ')'
+        return self._outcome(None, reason, stats, cpu0)
+
+    def expand(self, prefix: Prefix) -> Tuple[List[Prefix], Optional[Tuple[str, str]]]:
+        """The feasible, rated daughters of a prefix, or a dead end."""
+        cands, dead = self.ready(prefix)
+        if dead:
+            kind, message = dead
+            if kind == 'impending-deadline':
+                self.board.fire('impending-deadline', '')
+                return [], ('absolute', message)
+            return [], ('resource', message)
+        sampled = self.sampled
+        cands = self._potential_deadline(cands)
+        children = []
+        failure = None
+        for c in cands:
+            c.child = self.make_child(prefix, c)
+        live = []
+        for c in cands:
+            bad = self.dead_end(c.child)
+            if bad:
+                failure = bad
+                self._say(f'  {self.tasks[c.task].name}: {bad[1]}')
+                continue
+            live.append(c)
+        if not live:
+            return [], failure or ('resource', 'no feasible expansion')
+        if failure:
+            self.board.fire('deadline', failure[0])
+            self.weights = self.board.weights()
+        urgent = [c for c in live if abs(c.due - c.end) <= EPS and len(live) > 1]
+        self.rtt(prefix, live)
+        for c in live:
+            self.rate(prefix, c, sampled)
+            children.append(c.child)
+        self._trace_ready(live, prefix.now)
+        if urgent:
+            self.board.fire('delay-deadline')
+            for c in live:
+                if c not in urgent:
+                    c.child.score -= 1e9          # kept for the backup queue only
+        return children, None
+
+    def _potential_deadline(self, cands: List[Candidate]) -> List[Candidate]:
+        """Potential-deadline critic: drop expansions that would sink the nearest deadline."""
+        if len(cands) < 2:
+            return cands
+        target = min(cands, key=lambda c: c.due - self.dur_lo[c.task])
+        latest = target.due - self.dur_lo[target.task]
+        if not math.isfinite(latest):
+            return cands
+        kept = [c for c in cands if c is target or c.end <= latest + EPS
+                or self.sda.conditionals[c.task]]
+        if len(kept) < len(cands):
+            self.board.fire('potential-deadline')
+            self._say(f'Critically removing {", ".join(self.tasks[c.task].name for c in cands if c not in kept)}')
+        return kept
+
+    # --- trace and outcome ----------------------------------------------------------------
+
+    def _trace_prefix(self, prefix: Prefix) -> None:
+        self._say('The status of the Schedule Dependency Array is:')
+        for line in self.sda.describe(prefix.sda):
+            self._say(line)
+        self._say('End status SDA')
+        self._say(f'The environment at time {prefix.now:g}: '
+                  f'{self.domain.describe_world(prefix.world)}')
+
+    def _trace_ready(self, cands: List[Candidate], now: float) -> None:
+        if self.trace is None:
+            return
+        rows = []
+        for c in cands:
+            rows.append(f'{self.tasks[c.task].name} {c.prereq_delay:g} '
+                        f'{c.transition.lower:g} {c.due - now:g} {c.rtt:.4g} '
+                        f'({" ".join(c.reasons) or "nil"})')
+        self._say('The tasks (' + '\n           '.join(rows) + ')\n    are ready to be scheduled.')
+
+    def _outcome(self, prefix, reason, stats, cpu0) -> SearchOutcome:
+        stats['critics_fired'] = dict(self.board.fired)
+        stats['final_weights'] = self.weights.as_dict()
+        stats['cpu_time'] = round(_time.process_time() - cpu0, 6)
+        return SearchOutcome(prefix, reason, stats)

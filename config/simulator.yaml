@@ -1,0 +1,14 @@
+# Parameters of the `simulator` node (DESIGN.md sections 3 and 5); the node's defaults come
+# from this file, and `--ros-args --params-file` or `-p name:=value` override them.
+# The shared parameters map, robot and seed are declared by every node (see DESIGN.md 3).
+simulator:
+  ros__parameters:
+    real_time_factor: 1.0     # sim seconds per wall second (tests and benchmarks run it far above 1)
+    step: 0.02                # s of sim time per simulation step (fixed)
+    start: ''                 # place name or "x,y,yaw" in the true world; '' = the map's robot_start
+    uncertain_amounts: ''     # true amount of uncertain groups, "corridors=0.7,annex=-0.3" (metres);
+                              # groups not named are drawn from the seed inside their range
+    gui: false                # PyBullet GUI window instead of DIRECT (needs a display)
+    sonar_rate: 0.0           # periodic pings per second of sim time; 0 = only on /robot/ping
+    state_rate: 20.0          # Hz (sim time) of /robot/joint_states, /sim/ground_truth, /sim/true_joint_states
+    wall_period: 0.01         # s of wall time between simulation ticks (each runs rtf * period of sim)

@@ -1,0 +1,122 @@
+"""The ``simulator`` node over DDS: DESIGN.md section 3's robot and sim interfaces."""
+
+import json
+import math
+from pathlib import Path
+import time
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from geometry_msgs.msg import PoseWithCovarianceStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState, Range  # noqa: E402
+from std_msgs.msg import Empty, String  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+FAST = 0.3048
+
+
+def cmd(names, position=(), velocity=()):
+    msg = JointState()
+    msg.name = list(names)
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    return msg
+
+
+def kinds(events):
+    return [json.loads(e.data)['kind'] for e in events]
+
+
+def test_simulator_node_interface(nodes, ros):
+    proc = nodes.start('simulator', map='second_left.yaml', seed=3, real_time_factor=20.0,
+                       uncertain_amounts='second_corridor=0.5')
+    truth = ros.collect(Odometry, '/sim/ground_truth')
+    joints = ros.collect(JointState, '/robot/joint_states')
+    clock = ros.collect(Clock, '/clock')
+    sonar = ros.collect(Range, '/robot/sonar')
+    events = ros.collect(String, '/bumpers/events')
+    bumps = ros.collect(String, '/sim/collision')
+    pub = ros.publisher(JointState, '/robot/cmd')
+    ping = ros.publisher(Empty, '/robot/ping')
+    place = ros.publisher(PoseWithCovarianceStamped, '/initialpose')
+    assert ros.wait_for(lambda: truth and joints and len(clock) > 5, 15), nodes.output(proc)
+    assert ros.wait_for(lambda: pub.get_subscription_count() and ping.get_subscription_count()
+                        and place.get_subscription_count(), 10)
+    out = nodes.output(proc)
+    assert 'second_corridor=+0.500 m' in out and 'first_corridor=' in out   # amounts logged
+    start = truth[-1].pose.pose.position
+    assert (start.x, start.y) == pytest.approx((1.0, 1.0))
+    assert joints[-1].name == ['drive_wheel', 'steering', 'head']
+
+    # sim time runs at about real_time_factor and /clock is monotonic
+    t0, w0 = clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9, time.monotonic()
+    ros.spin_for(0.5)
+    t1, w1 = clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9, time.monotonic()
+    assert 5.0 < (t1 - t0) / (w1 - w0) < 25.0
+
+    # commands move the robot; the encoder counts
+    pub.publish(cmd(['drive_wheel', 'steering'], position=[0.0, 0.0], velocity=[FAST, 0.0]))
+    assert ros.wait_for(lambda: truth[-1].pose.pose.position.x > start.x + 0.5, 10)
+    assert joints[-1].position[0] > 0.4
+    pub.publish(cmd(['drive_wheel'], velocity=[0.0]))
+
+    # one ping on request
+    n = len(sonar)
+    ping.publish(Empty())
+    assert ros.wait_for(lambda: len(sonar) > n, 5)
+    r = sonar[-1]
+    assert r.max_range == pytest.approx(0.45 / math.sin(math.radians(10)), rel=1e-6)
+    assert r.field_of_view == pytest.approx(math.radians(20), rel=1e-6)
+    assert r.min_range <= r.range <= r.max_range and r.header.frame_id == 'sonar_link'
+
+    # malformed commands are reported and ignored; the node keeps serving
+    pub.publish(cmd(['wheel'], velocity=[0.1]))
+    pub.publish(cmd(['drive_wheel'], velocity=[float('nan')]))
+    pub.publish(cmd(['drive_wheel', 'head'], position=[0.0], velocity=[0.1, 0.2]))
+    assert ros.wait_for(lambda: kinds(events).count('malformed_command') >= 3, 5), kinds(events)
+    assert proc.poll() is None
+
+    # reset: back to the start, counters zeroed
+    resp = ros.call(Trigger, '/sim/reset', Trigger.Request())
+    assert resp.success
+    ros.wait_for(lambda: abs(truth[-1].pose.pose.position.x - start.x) < 1e-6
+                 and joints[-1].position[0] == 0.0, 5)
+    assert truth[-1].pose.pose.position.x == pytest.approx(start.x)
+    assert joints[-1].position[0] == 0.0
+
+    # place the robot facing the south wall and drive into it: a collision is reported
+    msg = PoseWithCovarianceStamped()
+    msg.header.frame_id = 'map'
+    msg.pose.pose.position.x, msg.pose.pose.position.y = 5.0, 0.8
+    msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = -math.sqrt(0.5), math.sqrt(0.5)
+    place.publish(msg)
+    assert ros.wait_for(lambda: abs(truth[-1].pose.pose.position.x - 5.0) < 1e-6, 5)
+    pub.publish(cmd(['drive_wheel'], velocity=[FAST]))
+    assert ros.wait_for(lambda: bumps, 10)
+    bump = json.loads(bumps[-1].data)
+    assert bump['schema'] == 'bumpers/event/1' and bump['kind'] == 'collision'
+    assert bump['wall'].startswith('hall_south')
+    ros.spin_for(0.3)
+    assert truth[-1].pose.pose.position.y == pytest.approx(0.2286, abs=0.02)
+    assert joints[-1].velocity[0] == 0.0                     # the bump switched the drive off
+    assert proc.poll() is None
+
+
+def test_bad_files_exit_nonzero_with_the_loaders_message(nodes, tmp_path):
+    bad_robot = tmp_path / 'robot.yaml'
+    text = Path(__file__).resolve().parents[1].joinpath('config', 'robot.yaml').read_text()
+    bad_robot.write_text(text.replace('lost_step_probability: 0.02', 'lost_step_probability: 2'))
+    bad_map = tmp_path / 'map.yaml'
+    bad_map.write_text('name: x\nwalls: []\n')
+    procs = [nodes.start('simulator', robot=str(bad_robot)),
+             nodes.start('simulator', map=str(bad_map))]
+    for p in procs:
+        p.wait(20)
+    assert procs[0].returncode != 0
+    assert 'steering.lost_step_probability' in nodes.output(procs[0])
+    assert procs[1].returncode != 0
+    assert 'walls' in nodes.output(procs[1]) and str(bad_map) in nodes.output(procs[1])
