@@ -2,6 +2,8 @@
 # R and D_max come from the robot file (config/robot.yaml): body.radius and H / sin(phi).
 raster:
   resolution: 0.05          # m, grid cell; V-area borders are exact to resolution / sqrt(2)
+  min_v_region_area: 0.02   # m^2: smaller V-region slivers (ragged raster borders) merge into
+                            # the neighbour they share the longest border with
 regions:                    # typing rules of section 2.3
   long_wall_factor: 1.0     # a "long straight wall" is at least this many D_max long
   parallel_tolerance_deg: 10.0   # two long walls this close to parallel, facing: 1F
@@ -16,6 +18,7 @@ search:                     # conduit search over V-regions, the five rules of s
   end_not_3f: 0.5           # rule 5: per metre between the last 3F region and the goal
   narrow_width: 0.5         # m: a V-region narrower than this is hard to stay in (drift) ...
   narrow_weight: 3.0        # ... and costs this much extra per metre
+  heuristic_weight: 2.0     # weighted A*: straight-line distance x cheapest rate x this
   max_expansions: 200000    # search labels popped before giving up
 route:
   min_run: 0.3              # m: shorter type/V-area runs merge into their neighbour

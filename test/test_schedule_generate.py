@@ -111,3 +111,22 @@ def test_late_tour_is_measured():
 def test_bad_arguments_are_refused_with_the_reason(kwargs):
     with pytest.raises(ValueError, match='random_workstations: '):
         random_workstations(**kwargs)
+
+
+def test_the_scheduler_reads_and_solves_a_generated_problem():
+    """The contract with bumpers_ros.schedule: `meta` is accepted, the itinerary is in time."""
+    from bumpers_ros.schedule import parse_problem, solve
+
+    for seed in range(3):
+        doc = random_workstations(10, seed)
+        lengths = []
+        for improve in (False, True):
+            report = solve(parse_problem(doc, doc['name']), improve=improve).to_json()
+            assert report['feasible']
+            order = [s['task'] for s in report['steps'] if s['kind'] == 'task']
+            assert sorted(order) == sorted(t['name'] for t in doc['tasks'])
+            assert tour_lateness(doc, order) <= 1e-6
+            legs = sum(s['distance'] for s in report['steps'] if s['kind'] == 'transition')
+            assert legs == pytest.approx(tour_length(doc, order), abs=1e-4)
+            lengths.append(legs)
+        assert lengths[1] <= lengths[0] + 1e-6

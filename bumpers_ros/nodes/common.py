@@ -1,5 +1,6 @@
 """What every bumpers_ros node shares: QoS, shared parameters, events, payload checks, main()."""
 
+import signal
 import sys
 import time
 from typing import Callable, Optional
@@ -96,6 +97,9 @@ def run(node_factory: Callable[[], Node], args=None) -> int:
         print(f'error: {exc}', file=sys.stderr)
         code = 2
     finally:
+        # A second Ctrl-C (a terminal signals the whole process group, bringup signals its
+        # children again) must not interrupt the clean-up half-way.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -21,6 +21,7 @@ from bumpers_ros.route.spatial import SpatialModel
 
 Point2 = Tuple[float, float]
 CLEARANCE_SLACK = 1e-6     # m: float slack on the exact clearance test
+STRAIGHTEN_DEVIATION = 0.3  # m: portal zigzags smaller than this are straightened out
 
 
 class Checker:
@@ -32,14 +33,14 @@ class Checker:
         self._tree = wall_tree(model)
 
     def clear(self, p: Point2, q: Point2) -> bool:
-        """True when the segment p-q keeps at least R from every wall."""
+        """Tell whether the segment p-q keeps at least R from every wall."""
         geom = LineString([p, q]) if math.dist(p, q) > 1e-12 else Point(p)
         hits = self._tree.query(geom, predicate='dwithin',
                                 distance=self.model.radius - CLEARANCE_SLACK)
         return len(hits) == 0
 
     def in_conduit(self, p: Point2, q: Point2) -> bool:
-        """True when every raster sample of p-q lies on a free cell of an allowed V-region."""
+        """Tell whether every raster sample of p-q lies on a free cell of an allowed V-region."""
         r = self.model.raster
         n = max(2, int(math.ceil(math.dist(p, q) / (r.res * 0.5))) + 1)
         t = np.linspace(0.0, 1.0, n)
@@ -57,7 +58,7 @@ class Checker:
 
 
 def wall_tree(model: SpatialModel) -> STRtree:
-    """An STRtree of the walls (cached on the model)."""
+    """Return an STRtree of the walls (cached on the model)."""
     tree = getattr(model, '_wall_tree', None)
     if tree is None:
         tree = STRtree([w.geometry for w in model.map.walls])
@@ -67,7 +68,7 @@ def wall_tree(model: SpatialModel) -> STRtree:
 
 def route_through(model: SpatialModel, nodes: Sequence[int], points: Sequence[Point2],
                   allow_0f: bool) -> List[Point2]:
-    """The route polyline from ``points[0]`` (start) to ``points[-1]`` (goal) via the portals."""
+    """Build the route polyline from ``points[0]`` (start) to ``points[-1]`` (goal)."""
     allowed = np.zeros(len(model.vregions), dtype=bool)
     for n in nodes:
         allowed[n] = True
@@ -75,6 +76,9 @@ def route_through(model: SpatialModel, nodes: Sequence[int], points: Sequence[Po
         for n in nodes:
             allowed[n] = model.vregions[n].type.value != '0F' or n in (nodes[0], nodes[-1])
     check = Checker(model, allowed)
+    # relaxed: any V-region of a type the conduit allows (a corner of a neighbouring V-region)
+    loose = np.array([allow_0f or v.type.value != '0F' for v in model.vregions], dtype=bool)
+    relaxed = Checker(model, loose | allowed)
     start, goal = points[0], points[-1]
     centre = list(points[1:-1])
     route = [start] + _legs(check, start, goal, centre)
@@ -83,16 +87,16 @@ def route_through(model: SpatialModel, nodes: Sequence[int], points: Sequence[Po
         p = out[-1]
         if math.dist(p, q) < 1e-9:
             continue
-        if check.ok(p, q):
+        if check.ok(p, q) or relaxed.ok(p, q):
             out.append(q)
             continue
         detour = grid_path(model, p, q, allowed)
         if detour is None:
-            detour = grid_path(model, p, q, None)
+            detour = grid_path(model, p, q, loose | allowed)
         if detour is None:
             return []
-        out.extend(shorten(check, detour)[1:])
-    return _drop_collinear(out)
+        out.extend(shorten(relaxed, detour)[1:])
+    return straighten(check, _drop_collinear(out), STRAIGHTEN_DEVIATION)
 
 
 def _legs(check: Checker, start: Point2, goal: Point2, centre: List[Point2]) -> List[Point2]:
@@ -142,16 +146,27 @@ def grid_path(model: SpatialModel, p: Point2, q: Point2,
               allowed: Optional[np.ndarray]) -> Optional[List[Point2]]:
     """8-connected A* over safe cells (of the allowed V-regions) from p to q."""
     r = model.raster
-    mask = model.safe.copy()
-    if allowed is not None:
-        vr = model.vregion_grid
-        mask &= (vr >= 0) & allowed[np.maximum(vr, 0)]
     a = model.nearest_free_cell(p[0], p[1], 4 * r.res)
     b = model.nearest_free_cell(q[0], q[1], 4 * r.res)
     if a is None or b is None:
         return None
+    if allowed is not None:
+        vr = model.vregion_grid
+        rows = np.nonzero(allowed[np.maximum(vr, 0)] & (vr >= 0))
+        j0 = min(rows[0].min(), a[0], b[0]) if rows[0].size else min(a[0], b[0])
+        j1 = max(rows[0].max(), a[0], b[0]) + 1 if rows[0].size else max(a[0], b[0]) + 1
+        i0 = min(rows[1].min(), a[1], b[1]) if rows[1].size else min(a[1], b[1])
+        i1 = max(rows[1].max(), a[1], b[1]) + 1 if rows[1].size else max(a[1], b[1]) + 1
+    else:
+        j0, j1, i0, i1 = 0, r.ny, 0, r.nx
+    mask = model.safe[j0:j1, i0:i1].copy()
+    if allowed is not None:
+        sub = model.vregion_grid[j0:j1, i0:i1]
+        mask &= (sub >= 0) & allowed[np.maximum(sub, 0)]
+    a = (a[0] - j0, a[1] - i0)
+    b = (b[0] - j0, b[1] - i0)
     mask[a] = mask[b] = True
-    nx = r.nx
+    ny, nx = mask.shape
     start, goal = a[0] * nx + a[1], b[0] * nx + b[1]
     flat = mask.ravel()
     steps = [(-1, 0, 1.0), (1, 0, 1.0), (0, -1, 1.0), (0, 1, 1.0),
@@ -171,7 +186,7 @@ def grid_path(model: SpatialModel, p: Point2, q: Point2,
             continue
         for dj, di, cost in steps:
             j, i = cj + dj, ci + di
-            if not (0 <= j < r.ny and 0 <= i < nx):
+            if not (0 <= j < ny and 0 <= i < nx):
                 continue
             n = j * nx + i
             if not flat[n]:
@@ -189,8 +204,39 @@ def grid_path(model: SpatialModel, p: Point2, q: Point2,
     while cells[-1] != start:
         cells.append(came[cells[-1]])
     cells.reverse()
-    pts = [r.centre(*divmod(c, nx)) for c in cells]
+    pts = [r.centre(c // nx + j0, c % nx + i0) for c in cells]
     return [p] + pts[1:-1] + [q] if len(pts) > 2 else [p, q]
+
+
+def straighten(check: Checker, pts: List[Point2], max_dev: float) -> List[Point2]:
+    """Drop vertices less than ``max_dev`` off the line joining their neighbours, if it is ok.
+
+    Portals of small V-regions make small zigzags; the big bends (the route's structure)
+    stay, so the route keeps to the middle of each V-region.
+    """
+    out = list(pts)
+    changed = True
+    while changed and len(out) > 2:
+        changed = False
+        k = 1
+        while k < len(out) - 1:
+            a, b, c = out[k - 1], out[k], out[k + 1]
+            if _deviation(a, b, c) < max_dev and check.ok(a, c):
+                del out[k]
+                changed = True
+            else:
+                k += 1
+    return out
+
+
+def _deviation(a: Point2, b: Point2, c: Point2) -> float:
+    """Distance from b to the segment a-c."""
+    dx, dy = c[0] - a[0], c[1] - a[1]
+    ll = dx * dx + dy * dy
+    if ll < 1e-18:
+        return math.dist(a, b)
+    t = max(0.0, min(1.0, ((b[0] - a[0]) * dx + (b[1] - a[1]) * dy) / ll))
+    return math.hypot(b[0] - a[0] - t * dx, b[1] - a[1] - t * dy)
 
 
 def _drop_collinear(pts: List[Point2]) -> List[Point2]:
@@ -208,6 +254,6 @@ def _drop_collinear(pts: List[Point2]) -> List[Point2]:
 
 
 def clearance(model: SpatialModel, route: Sequence[Point2]) -> float:
-    """The smallest distance from the route to any wall (exact)."""
+    """Return the smallest distance from the route to any wall (exact)."""
     geom = LineString(route) if len(route) > 1 else Point(route[0])
     return float(min(w.geometry.distance(geom) for w in model.map.walls))

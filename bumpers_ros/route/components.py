@@ -25,7 +25,9 @@ def neighbour_pairs(labels: np.ndarray, valid: np.ndarray, equal: bool) -> Tuple
 
 
 def label_components(labels: np.ndarray, valid: np.ndarray) -> Tuple[np.ndarray, int]:
-    """Number the connected areas of equal ``labels`` among ``valid`` cells: (grid, count).
+    """Label the connected areas of equal ``labels`` among ``valid`` cells.
+
+    Returns (grid, count).
 
     The result holds 0..count-1 on valid cells (numbered in raster order) and -1 elsewhere.
     """

@@ -1,6 +1,7 @@
 """The conduit: a chain of adjacent V-regions from start to goal (seed section 2.5.1, step 2).
 
-A best-first (A*-ordered) search over the V-region adjacency graph. A search label is a V-region
+A best-first search (weighted A*: the straight-line distance to the goal times the cheapest
+rate times ``heuristic_weight``) over the V-region adjacency graph. A search label is a V-region
 entered at a portal point; its cost encodes the five rules of section 2.5.1:
 
 1. orient early: each metre of 0F/1F travel before the first 2F/3F V-region costs
@@ -53,11 +54,12 @@ class _Label:
     tail: float
     oriented: bool
     parent: Optional['_Label']
+    dead: bool = False
 
 
 def find_conduit(model: SpatialModel, start: Point2, goal: Point2, start_node: int,
                  goal_node: int, w: SearchWeights) -> Optional[Conduit]:
-    """The conduit by the rules of section 2.5.1; 0F only if nothing else reaches the goal."""
+    """Find the conduit by the rules of section 2.5.1; 0F only if nothing else works."""
     found = _search(model, start, goal, start_node, goal_node, w, allow_0f=False)
     if found is None:
         found = _search(model, start, goal, start_node, goal_node, w, allow_0f=True)
@@ -71,7 +73,7 @@ def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, g
     vrs = model.vregions
     per_metre = {RegionType.F0: w.weight_0f, RegionType.F1: w.weight_1f,
                  RegionType.F2: w.weight_2f, RegionType.F3: w.weight_3f}
-    h_rate = min(w.weight_1f, w.weight_2f, w.weight_3f)
+    h_rate = min(w.weight_1f, w.weight_2f, w.weight_3f) * w.heuristic_weight
 
     def traverse(lab: _Label, q: Point2) -> Tuple[float, float, bool]:
         """Cost of crossing ``lab.node`` from its entry to q; new tail and orientation."""
@@ -96,6 +98,10 @@ def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, g
             if (old.g <= lab.g + 1e-9 and old.tail <= lab.tail + 1e-9
                     and (old.oriented or not lab.oriented)):
                 return
+        for old in bucket:
+            if (lab.g <= old.g and lab.tail <= old.tail and (lab.oriented or not old.oriented)):
+                old.dead = True
+        bucket[:] = [old for old in bucket if not old.dead]
         bucket.append(lab)
         f = lab.g + w.end_not_3f * lab.tail + h_rate * math.dist(lab.point, goal)
         heapq.heappush(heap, (f, next(tie), lab, False))
@@ -106,6 +112,8 @@ def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, g
         f, _, lab, final = heapq.heappop(heap)
         if final:
             return _conduit(lab, goal, f, expansions)
+        if lab.dead:
+            continue
         expansions += 1
         if expansions > w.max_expansions:
             return None

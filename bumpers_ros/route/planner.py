@@ -67,7 +67,7 @@ class Route:
         return out
 
     def payload(self, goal_id: str) -> dict:
-        """The ``bumpers/route/1`` fields (docs/route.md; encode with bumpers_ros.payload)."""
+        """Return the ``bumpers/route/1`` fields (docs/route.md; encode with payload.encode)."""
         m = self.model
         vrs = m.vregions
         return {
@@ -95,7 +95,7 @@ class RoutePlanner:
         self.settings = settings_or_default(settings)
         t0 = time.perf_counter()
         self.model = build_model(m, radius, d_max, self.settings.resolution,
-                                 self.settings.typing)
+                                 self.settings.typing, self.settings.min_v_region_area)
         self.preprocess_seconds = time.perf_counter() - t0
 
     @property

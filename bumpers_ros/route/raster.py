@@ -48,15 +48,20 @@ class Line:
         return [e.id for e in self.edges]
 
     def as_dict(self) -> dict:
-        """The payload form: wall id, edge ids and geometry (DESIGN.md section 6)."""
+        """Return the payload form: wall id, edge ids and geometry (DESIGN.md section 6)."""
         return {'id': self.wall_id, 'line': self.index, 'edges': self.edge_ids,
                 'geometry': [[round(self.a[0], 4), round(self.a[1], 4)],
                              [round(self.b[0], 4), round(self.b[1], 4)]]}
 
 
 def straight_lines(m: Map) -> List[Line]:
-    """Join consecutive collinear edges of each wall into straight lines (the units of typing)."""
-    lines: List[Line] = []
+    """Join collinear edges that meet end to end into straight lines (the units of typing).
+
+    The sonar cannot see where one straight wall piece ends and the next begins, so
+    consecutive collinear edges of a wall, and collinear walls that touch end to end, are one
+    line (seed section 2.3: "a single-sided large wall").
+    """
+    runs: List[Tuple[str, List[Edge], Point2, Point2]] = []
     for wall in m.walls:
         run: List[Edge] = []
         for e in wall.edges():
@@ -64,15 +69,62 @@ def straight_lines(m: Map) -> List[Line]:
                 run.append(e)
                 continue
             if run:
-                lines.append(Line(len(lines), wall.id, tuple(run), run[0].a, run[-1].b))
+                runs.append((wall.id, run, run[0].a, run[-1].b))
             run = [e]
         if run:
-            lines.append(Line(len(lines), wall.id, tuple(run), run[0].a, run[-1].b))
-    return lines
+            runs.append((wall.id, run, run[0].a, run[-1].b))
+    runs = _join_touching(runs)
+    return [Line(k, wid, tuple(edges), a, b) for k, (wid, edges, a, b) in enumerate(runs)]
+
+
+def _join_touching(runs):
+    """Merge pairs of collinear runs of different walls that share an end point."""
+    def key(p):
+        return (round(p[0], 6), round(p[1], 6))
+
+    merged = True
+    while merged:
+        merged = False
+        ends = {}
+        for k, (_, _, a, b) in enumerate(runs):
+            ends.setdefault(key(a), []).append(k)
+            ends.setdefault(key(b), []).append(k)
+        for members in ends.values():
+            if len(members) < 2:
+                continue
+            for x in range(len(members)):
+                for y in range(x + 1, len(members)):
+                    i, j = members[x], members[y]
+                    if i == j:
+                        continue
+                    joined = _join(runs[i], runs[j])
+                    if joined is not None:
+                        runs = [r for k, r in enumerate(runs) if k not in (i, j)] + [joined]
+                        merged = True
+                        break
+                if merged:
+                    break
+            if merged:
+                break
+    return runs
+
+
+def _join(r1, r2):
+    """Join r1 and r2 if they are collinear and meet end to end; None otherwise."""
+    for p1, q1 in ((r1[2], r1[3]), (r1[3], r1[2])):      # q1: the shared end of r1
+        for p2, q2 in ((r2[2], r2[3]), (r2[3], r2[2])):  # q2: the shared end of r2
+            if math.dist(q1, q2) > 1e-6:
+                continue
+            ux, uy = q1[0] - p1[0], q1[1] - p1[1]
+            vx, vy = p2[0] - q2[0], p2[1] - q2[1]
+            nu, nv = math.hypot(ux, uy), math.hypot(vx, vy)
+            if abs(ux * vy - uy * vx) / (nu * nv) < COLLINEAR_SIN and ux * vx + uy * vy > 0:
+                return (r1[0], list(r1[1]) + list(r2[1]), p1, p2)
+    return None
 
 
 def _continues(a: Point2, b: Point2, e: Edge) -> bool:
-    """True when edge ``e`` starts at ``b`` and goes on straight along the line a->b."""
+    """Tell whether edge ``e`` starts at ``b`` and goes on straight along the line a->b."""
     if math.dist(b, e.a) > 1e-9:
         return False
     ux, uy = b[0] - a[0], b[1] - a[1]

@@ -95,6 +95,7 @@ class Segment:
     exit: Pose
     landmark: dict
     openings: Dict[str, List[Opening]] = field(default_factory=dict)
+    v_areas: List[dict] = field(default_factory=list)
 
     @property
     def feedback(self) -> str:
@@ -117,6 +118,7 @@ class Segment:
             'entry': self.entry.as_dict(), 'exit': self.exit.as_dict(),
             'landmark': self.landmark,
             'openings': {k: [o.as_dict() for o in v] for k, v in self.openings.items()},
+            'v_areas': self.v_areas,
             'path': [[round(x, 4), round(y, 4)] for x, y in self.path],
         }
 
@@ -298,9 +300,32 @@ def _describe(model, route, k, code, a, b, s0, s1, s, xy, heading, vr, lines, st
     landmark, end_ref = _landmark(model, route, scan, seen, s0, s1, heading_out, last, before,
                                   after, opt)
     lo, hi = along_interval(model, end_ref, start_ref, direction)
+    if 'bounds' not in landmark:      # where the landmark is, along the segment, at the extremes
+        landmark['bounds'] = [round(landmark['distance'] + lo, 4),
+                              round(landmark['distance'] + hi, 4)]
     seg = Segment(k, rtype, route.between(s0, s1), vrs, regs, line, side, dist, width, min_width,
-                  length, max(0.0, length + lo), length + hi, entry, exit_, landmark, openings)
+                  length, max(0.0, length + lo), length + hi, entry, exit_, landmark, openings,
+                  _v_area_runs(model, s[idx] - s0, lines[idx], length, opt.min_run))
     return seg, end_ref
+
+
+def _v_area_runs(model: SpatialModel, s: np.ndarray, lines: np.ndarray, length: float,
+                 min_run: float) -> List[dict]:
+    """Annotate the segment with the V-areas it traverses (seed 2.5.1, step 5)."""
+    if s.size == 0:
+        return []
+    change = np.nonzero(lines[1:] != lines[:-1])[0] + 1
+    starts = np.concatenate([[0], change])
+    runs = []
+    for a, b in zip(starts, np.concatenate([change, [len(lines)]])):
+        lo = 0.0 if a == 0 else 0.5 * (s[a - 1] + s[a])
+        hi = length if b == len(lines) else 0.5 * (s[b - 1] + s[b])
+        if runs and (hi - lo < min_run or runs[-1][0] == int(lines[a])):
+            runs[-1][2] = hi
+            continue
+        runs.append([int(lines[a]), lo, hi])
+    return [dict(model.lines[ln].as_dict(), start=round(lo, 4), end=round(hi, 4))
+            for ln, lo, hi in runs]
 
 
 def _side(line: Line, pts: np.ndarray, hdg: np.ndarray) -> Tuple[str, float]:
@@ -425,7 +450,7 @@ class _Scan:
 
 def _landmark(model, route, scan: '_Scan', seen: Dict[str, List[Opening]], s0, s1,
               exit_: Pose, last, before: int, after: int, opt):
-    """The landmark that ends the segment, and the map points its position moves with."""
+    """Find the landmark that ends the segment and the map points its position moves with."""
     length = s1 - s0
     d_max = model.d_max
     if last:

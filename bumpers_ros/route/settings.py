@@ -37,6 +37,7 @@ class SearchWeights:
     end_not_3f: float
     narrow_width: float
     narrow_weight: float
+    heuristic_weight: float
     max_expansions: float
 
 
@@ -56,6 +57,7 @@ class Settings:
     """All of the route planner's settings."""
 
     resolution: float
+    min_v_region_area: float
     typing: TypingRules
     search: SearchWeights
     route: RouteOptions
@@ -100,15 +102,19 @@ def load_settings(path=None) -> Settings:
         return cls(**{k: number(sec, name, k, k in positive) for k in known})
 
     raster = section('raster')
+    unknown = sorted(set(raster) - {'resolution', 'min_v_region_area'})
+    if unknown:
+        raise SettingsError(source, 'raster', f'unknown key(s) {", ".join(unknown)}')
     resolution = number(raster, 'raster', 'resolution', positive=True)
+    min_area = number(raster, 'raster', 'min_v_region_area')
     typing = build(TypingRules, 'regions', positive={'long_wall_factor'})
     search = build(SearchWeights, 'search',
                    positive={'weight_1f', 'weight_2f', 'weight_3f', 'weight_0f',
                              'max_expansions'})
     route = build(RouteOptions, 'route', positive={'sample_step', 'look_ahead_factor'})
-    return Settings(resolution, typing, search, route)
+    return Settings(resolution, min_area, typing, search, route)
 
 
 def settings_or_default(settings: Optional[Settings]) -> Settings:
-    """The given settings, or the package's default file."""
+    """Return the given settings, or those of the package's default file."""
     return settings if settings is not None else load_settings()

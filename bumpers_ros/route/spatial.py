@@ -21,8 +21,8 @@ from shapely.ops import unary_union
 
 from bumpers_ros.route.components import label_components, neighbour_pairs
 from bumpers_ros.route.raster import build_raster, Line, Raster, straight_lines
-from bumpers_ros.route.regions import (classify, lines_in_range, Region, RegionType,
-                                       TypingRules)
+from bumpers_ros.route.regions import (classify, line_ends, lines_in_range, Region,
+                                       RegionType, TypingRules)
 from bumpers_ros.world.map import Map
 
 Point2 = Tuple[float, float]
@@ -76,7 +76,7 @@ class SpatialModel:
         return int(j), int(i)
 
     def nearest_free_cell(self, x: float, y: float, reach: float) -> Optional[Tuple[int, int]]:
-        """The free cell nearest to a point, within ``reach`` metres (None if there is none)."""
+        """Return the free cell nearest to a point within ``reach`` metres, or None."""
         r = self.raster
         j, i = self.cell(x, y)
         if j >= 0 and self.free[j, i]:
@@ -84,7 +84,8 @@ class SpatialModel:
         k = int(math.ceil(reach / r.res)) + 1
         jc = min(max(int((y - r.y0) / r.res), 0), r.ny - 1)
         ic = min(max(int((x - r.x0) / r.res), 0), r.nx - 1)
-        j0, j1, i0, i1 = max(0, jc - k), min(r.ny, jc + k + 1), max(0, ic - k), min(r.nx, ic + k + 1)
+        j0, j1 = max(0, jc - k), min(r.ny, jc + k + 1)
+        i0, i1 = max(0, ic - k), min(r.nx, ic + k + 1)
         sub = self.free[j0:j1, i0:i1]
         if not sub.any():
             return None
@@ -98,16 +99,16 @@ class SpatialModel:
         return int(jj[best] + j0), int(ii[best] + i0)
 
     def vregion_at(self, x: float, y: float) -> int:
-        """The V-region holding a point (-1 off free space)."""
+        """Return the V-region holding a point (-1 off free space)."""
         j, i = self.cell(x, y)
         return int(self.vregion_grid[j, i]) if j >= 0 else -1
 
     def region_polygon(self, region_id: int):
-        """The region's outline as a shapely geometry (union of its cells' row runs)."""
+        """Return the region's outline as a shapely geometry (union of its cells' row runs)."""
         return self._polygon(self.region_grid == region_id)
 
     def vregion_polygon(self, vregion_id: int):
-        """The V-region's outline as a shapely geometry."""
+        """Return the V-region's outline as a shapely geometry."""
         return self._polygon(self.vregion_grid == vregion_id)
 
     def _polygon(self, mask: np.ndarray):
@@ -122,7 +123,7 @@ class SpatialModel:
         return unary_union(boxes)
 
     def summary(self) -> Dict[str, int]:
-        """Counts for logs and benchmarks."""
+        """Count lines, cells, regions by type, V-areas and V-regions (logs, benchmarks)."""
         types = {t.value: 0 for t in RegionType}
         for reg in self.regions:
             types[reg.type.value] += 1
@@ -132,7 +133,8 @@ class SpatialModel:
 
 
 def build_model(m: Map, radius: float, d_max: float, res: float,
-                rules: TypingRules = TypingRules()) -> SpatialModel:
+                rules: TypingRules = TypingRules(), min_v_region_area: float = 0.0
+                ) -> SpatialModel:
     """Preprocess a map: raster, regions, V-areas, V-regions and their adjacency."""
     lines = straight_lines(m)
     r = build_raster(m, lines, d_max, res)
@@ -151,8 +153,10 @@ def build_model(m: Map, radius: float, d_max: float, res: float,
     # V-regions: the (region, V-area) product, contiguous.
     product = region_grid.astype(np.int64) * max(n_vareas, 1) + varea_grid
     vregion_grid, n_vr = label_components(product, free)
-    vr_region = _first_value(vregion_grid, region_grid, n_vr)
-    vr_line = _first_value(vregion_grid, r.nearest, n_vr)
+    vregion_grid, n_vr = absorb_slivers(vregion_grid, free, n_vr,
+                                        int(math.ceil(min_v_region_area / (res * res))))
+    vr_region = _mode(vregion_grid, region_grid, n_vr)
+    vr_line = _mode(vregion_grid, r.nearest, n_vr)
     counts = np.bincount(vregion_grid[free], minlength=n_vr)
     gx, gy = np.meshgrid(r.xs, r.ys)
     sx = np.bincount(vregion_grid[free], weights=gx[free], minlength=n_vr)
@@ -169,6 +173,68 @@ def build_model(m: Map, radius: float, d_max: float, res: float,
         vregions[p.b].neighbours[p.a] = Portal(p.b, p.a, p.point, p.length)
     return SpatialModel(m, radius, d_max, lines, r, free, safe, region_grid, varea_grid,
                         vregion_grid, regions, [int(v) for v in varea_line], vregions, component)
+
+
+def absorb_slivers(grid: np.ndarray, valid: np.ndarray, n: int, min_cells: int
+                   ) -> Tuple[np.ndarray, int]:
+    """Merge areas of fewer than ``min_cells`` cells into the neighbour they border most.
+
+    Ragged raster borders between labels leave slivers a few cells large; they carry no
+    information the robot could use and would only multiply the search graph's nodes.
+    """
+    if min_cells <= 1:
+        return grid, n
+    grid = grid.copy()
+    for _ in range(4):
+        counts = np.bincount(grid[valid], minlength=n)
+        small = counts < min_cells
+        if not small[counts > 0].any():
+            break
+        u, w = neighbour_pairs(grid, valid, equal=False)
+        flat = grid.ravel()
+        a, b = flat[u].astype(np.int64), flat[w].astype(np.int64)
+        src = np.concatenate([a, b])
+        dst = np.concatenate([b, a])
+        keep = small[src]
+        src, dst = src[keep], dst[keep]
+        if src.size == 0:
+            break
+        # the most shared border, preferring neighbours that are not slivers themselves
+        pairs, score = np.unique(src * n + dst, return_counts=True)
+        ps, pd = pairs // n, pairs % n
+        weight = score + np.where(small[pd], 0, 1 << 30)
+        order = np.lexsort((-weight, ps))
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = ps[order][1:] != ps[order][:-1]
+        target = np.arange(n)
+        target[ps[order][first]] = pd[order][first]
+        # resolve chains so that a sliver never points at another merging sliver
+        for _ in range(8):
+            nxt = target[target]
+            if np.array_equal(nxt, target):
+                break
+            target = nxt
+        grid[valid] = target[grid[valid]]
+    uniq, inv = np.unique(grid[valid], return_inverse=True)
+    grid[valid] = inv.astype(np.int32)
+    return grid, int(uniq.size)
+
+
+def _mode(labels: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """For each label 0..n-1, the most common value of ``values`` among its cells."""
+    mask = labels >= 0
+    if not mask.any():
+        return np.zeros(n, dtype=np.int64)
+    lab = labels[mask].astype(np.int64)
+    val = values[mask].astype(np.int64)
+    pairs, counts = np.unique(lab * (int(val.max()) + 1) + val, return_counts=True)
+    pl, pv = pairs // (int(val.max()) + 1), pairs % (int(val.max()) + 1)
+    order = np.lexsort((-counts, pl))
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = pl[order][1:] != pl[order][:-1]
+    out = np.zeros(n, dtype=np.int64)
+    out[pl[order][first]] = pv[order][first]
+    return out
 
 
 def _first_value(labels: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
@@ -192,9 +258,10 @@ def _describe_regions(r: Raster, lines: Sequence[Line], grid: np.ndarray, n: int
     cy = np.bincount(labels, weights=r.y0 + (jj + 0.5) * r.res, minlength=n)
     widths = _widths(grid, mask, n, r.res, d_max)
     regions = []
+    ends = line_ends(lines) if lines else None
     for k in range(n):
         p = r.centre(int(jj[rep[k]]), int(ii[rep[k]]))
-        in_range = lines_in_range(lines, p, d_max)
+        in_range = lines_in_range(lines, p, d_max, ends)
         rtype = classify(in_range, p, d_max, rules)
         width = widths[k]
         if rtype is RegionType.F1:

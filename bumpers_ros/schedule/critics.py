@@ -36,7 +36,7 @@ class CriticBoard:
     quiet: int = 0
 
     def weights(self) -> Weights:
-        """The weights in force now."""
+        """Return the weights in force now."""
         w = Weights(**{f.name: getattr(self.initial, f.name) for f in fields(Weights)})
         for name, s in self.steps.items():
             base = getattr(self.initial, name)

@@ -22,10 +22,12 @@ visit. A place without windows (missing or empty entry) may be visited at any ti
 import math
 from typing import Callable, List, Mapping, Optional, Sequence, Tuple
 
+import numpy as np
+
 Window = Tuple[float, float]
 Summary = Tuple[float, float, float, bool]   # duration, earliest, latest, feasible
 
-DEFAULT_MAX_PASSES = 5
+DEFAULT_MAX_PASSES = 10
 _EPS = 1e-9
 _OR_OPT_SIZES = (1, 2, 3)
 
@@ -78,8 +80,8 @@ def improve_sequence(sequence: List[str], start: str, start_time: float,
     keys = list(dict.fromkeys([start] + order))
     index = {key: k for k, key in enumerate(keys)}
     visited = set(order)
-    matrix = [[0.0 if a == b else travel(a, b) if b in visited else math.inf for b in keys]
-              for a in keys]
+    matrix = np.array([[0.0 if a == b else travel(a, b) if b in visited else math.inf
+                        for b in keys] for a in keys], dtype=float)
     # Route of visit ids: 0 is the start, visit v (1..n) is order[v - 1]; place[v] its key.
     place = [index[start]] + [index[p] for p in order]
     dur = [0.0] + [float(duration.get(p, 0.0)) for p in order]
@@ -141,71 +143,117 @@ def _cat(first: Summary, second: Summary, gap: float) -> Summary:
 
 
 class _LocalSearch:
-    """One pass of window-checked 2-opt and Or-opt over a route of visit ids."""
+    """Window-checked 2-opt and Or-opt over a route of visit ids (position 0: the start).
+
+    The length change of every move of one kind is computed at once with numpy; only the
+    moves that shorten the tour are checked against the windows, walking the summary of the
+    run they displace only as far as the farthest such move (and no farther than the first
+    window it breaks).
+    """
 
     def __init__(self, route: List[int], place: List[int], nodes: List[Summary],
-                 matrix: List[List[float]], start_time: float):
+                 matrix: np.ndarray, start_time: float):
         self.route, self.place, self.nodes, self.matrix = route, place, nodes, matrix
+        self.mrows = matrix.tolist()
         self.start_time = start_time
         self._refresh()
 
-    def _refresh(self) -> None:
-        """Recompute per-position places, summaries, prefix/suffix summaries and lengths."""
-        r, m = self.route, self.matrix
-        self.at = at = [self.place[v] for v in r]           # place (matrix index) by position
-        self.sm = sm = [self.nodes[v] for v in r]           # visit summary by position
+    def _refresh(self, lo: int = 1, hi: Optional[int] = None) -> None:
+        """Update per-position data after a move that changed positions ``lo..hi``.
+
+        Prefix and suffix summaries are extended lazily (:meth:`_pre`, :meth:`_suf`): the
+        scan moves forward, so after a move only the few entries near it are rebuilt.
+        """
+        r = self.route
         last = len(r) - 1
-        self.pre = pre = [sm[0]] * (last + 1)
-        self.cum = cum = [0.0] * (last + 1)
-        for k in range(1, last + 1):
-            gap = m[at[k - 1]][at[k]]
-            pre[k] = _cat(pre[k - 1], sm[k], gap)
-            cum[k] = cum[k - 1] + gap
-        self.suf = suf = [sm[last]] * (last + 2)
-        for k in range(last - 1, 0, -1):
-            suf[k] = _cat(sm[k], suf[k + 1], m[at[k]][at[k + 1]])
+        self.at = [self.place[v] for v in r]                 # place (matrix index) by position
+        self.np_at = np.array(self.at, dtype=np.intp)
+        self.sm = [self.nodes[v] for v in r]                 # visit summary by position
+        if hi is None:
+            self.pre, self.pre_ok = [self.sm[0]] * (last + 1), 0
+            self.suf, self.suf_ok = [self.sm[last]] * (last + 2), last
+        else:
+            self.pre_ok = min(self.pre_ok, lo - 1)
+            self.suf_ok = max(self.suf_ok, hi + 1) if hi < last else last
+            self.suf[last] = self.sm[last]
+        edge = self.matrix[self.np_at[:-1], self.np_at[1:]]        # leg k-1 -> k
+        back = self.matrix[self.np_at[1:], self.np_at[:-1]]        # the same leg driven back
+        back[0] = 0.0                                   # never driven: the start stays first
+        self.cum = np.concatenate(([0.0], np.cumsum(edge)))
+        self.rcum = np.concatenate(([0.0], np.cumsum(back)))
+        self.edge = np.concatenate((edge, [0.0]))                  # leg k -> k+1 (0 at end)
+
+    def _pre(self, k: int) -> Summary:
+        """Summary of ``route[0..k]``."""
+        if k > self.pre_ok:
+            pre, sm, at, m = self.pre, self.sm, self.at, self.mrows
+            for q in range(self.pre_ok + 1, k + 1):
+                pre[q] = _cat(pre[q - 1], sm[q], m[at[q - 1]][at[q]])
+            self.pre_ok = k
+        return self.pre[k]
+
+    def _suf(self, k: int) -> Summary:
+        """Summary of ``route[k..last]`` (k >= 1)."""
+        if k < self.suf_ok:
+            suf, sm, at, m = self.suf, self.sm, self.at, self.mrows
+            for q in range(self.suf_ok - 1, k - 1, -1):
+                suf[q] = _cat(sm[q], suf[q + 1], m[at[q]][at[q + 1]])
+            self.suf_ok = k
+        return self.suf[k]
 
     def _meets(self, summary: Summary) -> bool:
         return summary[3] and self.start_time <= summary[2]
+
+    def _next_cost(self, col: int) -> np.ndarray:
+        """Cost from place ``col`` to the visit after each position (0 after the last)."""
+        out = np.zeros(len(self.at))
+        out[:-1] = self.matrix[col, self.np_at[1:]]
+        return out
 
     def two_opt(self) -> bool:
         """Reverse runs ``route[i..j]`` where that shortens the tour and keeps the windows."""
         changed = False
         last = len(self.route) - 1
-        m, t0 = self.matrix, self.start_time
+        t0 = self.start_time
         for i in range(1, last):
-            at, sm, cum = self.at, self.sm, self.cum
-            row_a, p_i = m[at[i - 1]], at[i]
-            hd, he, hl, hok = self.pre[i - 1]
+            at, sm, m, M = self.at, self.sm, self.mrows, self.matrix
+            a, p_i = at[i - 1], at[i]
+            js = np.arange(i + 1, last + 1)
+            cols = self.np_at[js]
+            gain = (M[a, cols] + (self.rcum[js] - self.rcum[i]) - M[a, p_i]
+                    - (self.cum[js] - self.cum[i]) + self._next_cost(p_i)[js] - self.edge[js])
+            cands = js[gain < -_EPS]
+            if not len(cands):
+                continue
+            wanted = set(cands.tolist())
+            far = int(cands[-1])
+            hd, he, hl, hok = self._pre(i - 1)
             rd, re, rl, rok = sm[i]
-            rev_len, base = 0.0, row_a[p_i] - cum[i]
+            row_a = m[a]
             best, best_j = -_EPS, None
-            for j in range(i + 1, last + 1):
+            for j in range(i + 1, far + 1):
                 p_j = at[j]
                 step = m[p_j][at[j - 1]]
-                rev_len += step
-                nd, ne, nl, nok = sm[j]             # rev = visit j, then the old rev
+                nd, ne, nl, nok = sm[j]              # rev = visit j, then the old rev
                 lead = nd + step
                 rok = rok and nok and ne + lead <= rl
                 rd, re, rl = lead + rd, max(ne, re - lead), min(nl, rl - lead)
-                lead = hd + row_a[p_j]               # joined = head, then rev
+                lead = hd + row_a[p_j]                # joined = head, then rev
                 jl = min(hl, rl - lead)
                 if not (rok and hok and he + lead <= rl and t0 <= jl):
-                    break                            # later j only start the reversal later
-                gain = row_a[p_j] + rev_len - base - cum[j]
-                if j < last:
-                    p_n = at[j + 1]
-                    gain += m[p_i][p_n] - m[p_j][p_n]
-                if gain < best:
-                    joined = (lead + rd, max(he, re - lead), jl, True)
-                    if j < last:
-                        joined = _cat(joined, self.suf[j + 1], m[p_i][at[j + 1]])
-                    if self._meets(joined):
-                        best, best_j = gain, j
+                    break                             # later j only start the reversal later
+                if j in wanted:
+                    g = float(gain[j - i - 1])
+                    if g < best:
+                        joined = (lead + rd, max(he, re - lead), jl, True)
+                        if j < last:
+                            joined = _cat(joined, self._suf(j + 1), m[p_i][at[j + 1]])
+                        if self._meets(joined):
+                            best, best_j = g, j
             if best_j is not None:
                 r = self.route
                 self.route = r[:i] + r[i:best_j + 1][::-1] + r[best_j + 1:]
-                self._refresh()
+                self._refresh(i, best_j)
                 changed = True
         return changed
 
@@ -222,7 +270,7 @@ class _LocalSearch:
 
     def _move_run(self, i: int, size: int) -> bool:
         """Best window-keeping move of ``route[i..i+size-1]``; applied if it shortens."""
-        at, sm, m, t0 = self.at, self.sm, self.matrix, self.start_time
+        at, sm, m, M, t0 = self.at, self.sm, self.mrows, self.matrix, self.start_time
         last = len(at) - 1
         f, g = i, i + size - 1                        # first and last position of the run
         run = sm[f]
@@ -235,49 +283,56 @@ class _LocalSearch:
         cut = m[p_b][p_f] + (row_g[at[g + 1]] if g < last else 0.0)
         bridge = m[p_b][at[g + 1]] if g < last else 0.0
         best, best_at = -_EPS, None
+        np_at = self.np_at
         if g < last:                                  # forward: after position j > g
-            hd, he, hl, hok = self.pre[f - 1]
-            lead0 = hd + bridge
-            md, me, ml, mok = sm[g + 1]
-            for j in range(g + 1, last + 1):
-                p_j = at[j]
-                if j > g + 1:
-                    nd, ne, nl, nok = sm[j]
-                    lead = md + m[at[j - 1]][p_j]
-                    mok = mok and nok and me + lead <= nl
-                    md, me, ml = lead + nd, max(me, ne - lead), min(ml, nl - lead)
-                jl = min(hl, ml - lead0)
-                if not (mok and hok and he + lead0 <= ml and t0 <= jl):
-                    break                             # the run's old place is already late
-                gain = bridge + m[p_j][p_f] - cut
-                if j < last:
-                    p_n = at[j + 1]
-                    gain += row_g[p_n] - m[p_j][p_n]
-                if gain < best:
-                    joined = (lead0 + md, max(he, me - lead0), jl, True)
-                    whole = _cat(joined, run, m[p_j][p_f])
-                    if j < last:
-                        whole = _cat(whole, self.suf[j + 1], row_g[at[j + 1]])
-                    if self._meets(whole):
-                        best, best_at = gain, j
-        # Backward: before position j < f. The run r[j..f-1] it jumps over is summarised
-        # lazily, only as far down as a candidate needs it.
-        mid, mid_from = None, f
-        tail = self.suf[g + 1] if g < last else None
-        for j in range(f - 1, 0, -1):
-            p_j = at[j]
-            gain = bridge + m[at[j - 1]][p_f] + row_g[p_j] - cut - m[at[j - 1]][p_j]
-            if gain >= best:
-                continue
-            while mid_from > j:
-                mid_from -= 1
-                k = mid_from
-                mid = sm[k] if mid is None else _cat(sm[k], mid, m[at[k]][at[k + 1]])
-            whole = _cat(_cat(self.pre[j - 1], run, m[at[j - 1]][p_f]), mid, row_g[p_j])
-            if tail is not None:
-                whole = _cat(whole, tail, m[at[f - 1]][at[g + 1]])
-            if self._meets(whole):
-                best, best_at = gain, -j
+            js = np.arange(g + 1, last + 1)
+            gain = (bridge - cut + M[np_at[js], p_f] + self._next_cost(p_g)[js]
+                    - self.edge[js])
+            cands = js[gain < -_EPS]
+            if len(cands):
+                wanted, far = set(cands.tolist()), int(cands[-1])
+                hd, he, hl, hok = self._pre(f - 1)
+                lead0 = hd + bridge
+                md, me, ml, mok = sm[g + 1]
+                for j in range(g + 1, far + 1):
+                    p_j = at[j]
+                    if j > g + 1:
+                        nd, ne, nl, nok = sm[j]
+                        lead = md + m[at[j - 1]][p_j]
+                        mok = mok and nok and me + lead <= nl
+                        md, me, ml = lead + nd, max(me, ne - lead), min(ml, nl - lead)
+                    jl = min(hl, ml - lead0)
+                    if not (mok and hok and he + lead0 <= ml and t0 <= jl):
+                        break                         # the visits it jumps are already late
+                    if j in wanted:
+                        gj = float(gain[j - g - 1])
+                        if gj < best:
+                            joined = (lead0 + md, max(he, me - lead0), jl, True)
+                            whole = _cat(joined, run, m[p_j][p_f])
+                            if j < last:
+                                whole = _cat(whole, self._suf(j + 1), row_g[at[j + 1]])
+                            if self._meets(whole):
+                                best, best_at = gj, j
+        if f > 1:                                     # backward: before position j < f
+            js = np.arange(1, f)
+            prev = np_at[js - 1]
+            gain = (bridge - cut + M[prev, p_f] + M[p_g, np_at[js]] - self.edge[js - 1])
+            cands = js[gain < -_EPS]
+            mid, mid_from = None, f                   # summary of route[mid_from..f-1]
+            tail = self._suf(g + 1) if g < last else None
+            for j in sorted(cands.tolist(), reverse=True):
+                gj = float(gain[j - 1])
+                if gj >= best:
+                    continue
+                while mid_from > j:
+                    mid_from -= 1
+                    k = mid_from
+                    mid = sm[k] if mid is None else _cat(sm[k], mid, m[at[k]][at[k + 1]])
+                whole = _cat(_cat(self._pre(j - 1), run, m[at[j - 1]][p_f]), mid, row_g[at[j]])
+                if tail is not None:
+                    whole = _cat(whole, tail, m[at[f - 1]][at[g + 1]])
+                if self._meets(whole):
+                    best, best_at = gj, -j
         if best_at is None:
             return False
         r = self.route
@@ -285,8 +340,9 @@ class _LocalSearch:
         if best_at > 0:
             j = best_at
             self.route = r[:f] + r[g + 1:j + 1] + moved + r[j + 1:]
+            self._refresh(f, j)
         else:
             j = -best_at
             self.route = r[:j] + moved + r[j:f] + r[g + 1:]
-        self._refresh()
+            self._refresh(j, g)
         return True

@@ -28,7 +28,8 @@ TOP_KEYS = ('domain', 'name', 'description', 'start', 'tasks', 'constraints', 'a
 TASK_KEYS = ('name', 'duration', 'may_start', 'deadline', 'windows', 'utility', 'after',
              'repeat', 'note')
 OPTION_KEYS = ('improve', 'propagate', 'front', 'bushiness', 'backup', 'backup_factor',
-               'thin', 'max_expansions', 'weights')
+               'thin', 'max_expansions', 'weights', 'strategy', 'optimize',
+               'optimize_expansions')
 
 
 class ProblemError(ValueError):
@@ -56,7 +57,7 @@ class Problem:
     notes: Dict[str, Any] = field(default_factory=dict)
 
     def sda(self) -> SDA:
-        """A fresh SDA over the problem's tasks and constraints."""
+        """Return a fresh SDA over the problem's tasks and constraints."""
         return SDA(self.tasks, self.pos, self.conditionals)
 
 
@@ -112,7 +113,7 @@ class _Parser:
             self.fail('name', f'must be a non-empty string, got {name!r}')
         start = doc.get('start', {})
         if not isinstance(start, Mapping):
-            self.fail('start', 'must be a mapping (time and the domain\'s initial state)')
+            self.fail('start', "must be a mapping (time and the domain's initial state)")
         t0 = self.number(start.get('time', 0.0), 'start.time')
         domain = module.build(doc, start, self.fail)
         tasks = self.tasks(doc.get('tasks'), module, domain)

@@ -29,11 +29,11 @@ class Weights:
     ett_trend: float = 2.0       # 4.7.1: an ETT that keeps falling was pessimistic
 
     def as_dict(self) -> Dict[str, float]:
-        """The weights by name (for traces and statistics)."""
+        """Return the weights by name (for traces and statistics)."""
         return {f.name: round(getattr(self, f.name), 6) for f in fields(self)}
 
     def lines(self):
-        """The '-----Weights-----' block of Appendix A."""
+        """Return the '-----Weights-----' block of Appendix A."""
         return ['-----Weights-----',
                 f'The task weight factor is: {self.task_weight:g}',
                 f'The approaching deadline factor is: {self.approaching_deadline:g}',

@@ -170,7 +170,7 @@ class Restriction:
     release: Optional[Tuple[str, Any]] = None         # ('task', name) | ('rel-time'|'abs-time', t)
 
     def allows(self, current, target) -> bool:
-        """The filter test for a property going from ``current`` to ``target``."""
+        """Return the filter test for a property going from ``current`` to ``target``."""
         if self.action != 'filter':
             return True
         rule = self.rule
@@ -209,17 +209,17 @@ class World:
     restrictions: Tuple[ActiveRestriction, ...] = ()
 
     def get(self, prop: str, default=None):
-        """The state of one property."""
+        """Return the state of one property."""
         return self.values.get(prop, default)
 
     def stamp(self, prop: str, default: float = 0.0) -> float:
-        """The time-stamp: when the property's state was last required (Table 3.2)."""
+        """Return the time-stamp: when the property's state was last required (Table 3.2)."""
         return self.stamps.get(prop, default)
 
     def evolve(self, values: Optional[Mapping[str, Any]] = None,
                stamps: Optional[Mapping[str, float]] = None,
                restrictions: Optional[Iterable[ActiveRestriction]] = None) -> 'World':
-        """A new world with some properties, stamps or the restriction list replaced."""
+        """Return a new world with some properties, stamps or the restriction list replaced."""
         return World({**self.values, **(values or {})}, {**self.stamps, **(stamps or {})},
                      self.restrictions if restrictions is None else tuple(restrictions))
 
@@ -277,11 +277,11 @@ class StateObject:
         self.requires = dict(requires or {})
 
     def move(self, world: World, time: float, domain) -> bool:
-        """Is the required state reachable from ``world`` at ``time``?"""
+        """Tell whether the required state is reachable from ``world`` at ``time``."""
         return self.delay(world, time, domain) is not None
 
     def delay(self, world: World, time: float, domain) -> Optional[Transition]:
-        """The transition from ``world`` into the required state, or None if impossible."""
+        """Return the transition from ``world`` into the required state, or None if impossible."""
         worst, plans, detail = 0.0, [], {}
         for prop, target in self.requires.items():
             current = world.get(prop)
@@ -305,17 +305,17 @@ class StateObject:
         return Transition(worst, worst, '; '.join(str(p) for p in plans), detail)
 
     def optimistic(self, world: World, domain) -> float:
-        """A lower bound on the delay from ``world`` (used to detect dead ends early)."""
+        """Return a lower bound on the delay from ``world`` (used to detect dead ends early)."""
         found = self.delay(world, -INF, domain)
         return 0.0 if found is None else found.lower
 
     def update(self, world: World, start: float, end: float, transition: Transition,
                domain) -> World:
-        """The world after the task: required states set and time-stamped at ``end``."""
+        """Return the world after the task: required states set and time-stamped at ``end``."""
         return world.evolve(self.requires, {p: end for p in self.requires})
 
     def describe(self) -> str:
-        """The STATE OBJECT block of a trace."""
+        """Return the STATE OBJECT block of a trace."""
         return ', '.join(f'{p} = {v}' for p, v in self.requires.items()) or '(no state)'
 
 
@@ -334,7 +334,7 @@ class Domain:
 
     def transitions(self, world: World, time: float, tasks: Sequence[Any]) \
             -> List[Optional[Transition]]:
-        """The transition into each task's state (vectorized by fast domains)."""
+        """Return the transition into each task's state (vectorized by fast domains)."""
         return [t.state.delay(world, time, self) for t in tasks]
 
     def score(self, world: World, task) -> float:

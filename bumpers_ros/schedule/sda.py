@@ -47,6 +47,7 @@ class SDAState:
     evaporated: FrozenSet[int] = frozenset()
     active: FrozenSet[int] = frozenset()                          # POs switched on
     iterations: Mapping[int, int] = field(default_factory=dict)   # loops (chapter 5)
+    failed: Optional[int] = None         # the task whose deadline failed this prefix
 
 
 class CycleError(ValueError):
@@ -78,21 +79,38 @@ class SDA:
         self.conditionals: List[List[Conditional]] = [[] for _ in self.tasks]
         for c in conditionals:
             self.conditionals[self.index[c.owner]].append(c)
-        self.dependents = [len({self.po_ends[k][1] for k in self.row[i] if self.pos[k].active})
-                           for i in range(len(self.tasks))]
+        self.dependents = self._transitive_dependents()
         self.has_relative = any(math.isfinite(po.deadline) for po in self.pos)
+
+    def _transitive_dependents(self) -> List[int]:
+        """Task weight (4.7.2): how many tasks wait, directly or not, on each task."""
+        direct = [{self.po_ends[k][1] for k in self.row[i] if self.pos[k].active}
+                  for i in range(len(self.tasks))]
+        if not any(direct):
+            return [0] * len(self.tasks)
+        memo: Dict[int, frozenset] = {}
+
+        def below(i, depth=0):
+            if i not in memo:
+                memo[i] = frozenset()          # guards cycles (reported by reduce())
+                out = set(direct[i])
+                for j in direct[i]:
+                    out |= below(j, depth + 1)
+                memo[i] = frozenset(out)
+            return memo[i]
+        return [len(below(i)) for i in range(len(self.tasks))]
 
     def __len__(self):
         return len(self.tasks)
 
     def initial(self) -> SDAState:
-        """The SDA state before anything is scheduled."""
+        """Return the SDA state before anything is scheduled."""
         return SDAState()
 
     # --- CSOs ---------------------------------------------------------------------------
 
     def is_active(self, state: SDAState, k: int) -> bool:
-        """Is PO k in force (statically active or switched on by a trigger)?"""
+        """Tell whether PO k is in force (statically active or switched on by a trigger)."""
         return self.pos[k].active or k in state.active
 
     def countdown(self, state: SDAState, j: int) -> Optional[Tuple[float, float, str]]:
@@ -118,7 +136,9 @@ class SDA:
         return ready, due, by
 
     def status(self, state: SDAState, j: int) -> Status:
-        """The CSO state of task j in this prefix."""
+        """Return the CSO state of task j in this prefix."""
+        if j == state.failed:
+            return Status.FAILED
         if j in state.evaporated:
             return Status.EVAPORATED
         if j in state.finished:
@@ -167,7 +187,12 @@ class SDA:
             for r in c.restrictions:
                 delay = r.trigger[2] if r.trigger else 0.0
                 triggered.append((r, end + delay))
-        return SDAState(finished, evaporated, active, state.iterations), triggered, notes
+        return SDAState(finished, evaporated, active, state.iterations, state.failed), \
+            triggered, notes
+
+    def fail(self, state: SDAState, j: int) -> SDAState:
+        """Mark task j's CSO failed (a deadline violation discards the prefix, 4.5)."""
+        return SDAState(state.finished, state.evaporated, state.active, state.iterations, j)
 
     # --- feasibility by reduction (section 4.2.3) ---------------------------------------
 
@@ -204,7 +229,7 @@ class SDA:
             path.append(node)
 
     def describe(self, state: SDAState) -> List[str]:
-        """The 'status of the Schedule Dependency Array' table of a trace."""
+        """Return the 'status of the Schedule Dependency Array' table of a trace."""
         lines = [f'    {"task":28s} {"status":12s} countdown']
         for j, t in enumerate(self.tasks):
             status = self.status(state, j)

@@ -18,8 +18,8 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from bumpers_ros.schedule.critics import CriticBoard
 from bumpers_ros.schedule.rating import estimated_total_time, expansion_score, Features, Weights
-from bumpers_ros.schedule.resources import ActiveRestriction, Transition, World
-from bumpers_ros.schedule.sda import SDA, SDAState
+from bumpers_ros.schedule.resources import ActiveRestriction, Transition
+from bumpers_ros.schedule.sda import SDA
 
 INF = math.inf
 EPS = 1e-6
@@ -35,6 +35,9 @@ class SearchOptions:
     backup_factor: int = 8
     thin: int = 2                        # per thinning criterion (section 4.2.2)
     max_expansions: Optional[int] = None  # 20 N + 200
+    strategy: str = 'depth'              # 'depth': deepest prefix first; 'best': best score
+    optimize: Optional[bool] = None      # keep searching for a shorter schedule (N <= 40)
+    optimize_expansions: Optional[int] = None   # 100 N + 500 in all when optimizing
     weights: Weights = field(default_factory=Weights)
 
     def limits(self, n: int) -> Tuple[int, int, int, int]:
@@ -59,21 +62,22 @@ class StepRecord:
     numbers: Tuple[float, float, float, float]   # prereq delay, state delay, deadline, RTT
     reasons: Tuple[str, ...]
     notes: Tuple[str, ...] = ()
+    due: float = INF
 
 
 class Prefix:
     """A schedule prefix: parent link (no copied step list), world, SDA state, rating."""
 
     __slots__ = ('parent', 'step', 'world', 'sda', 'now', 'done', 'features', 'score',
-                 'serial', 'pending')
+                 'serial', 'pending', 'bound')
 
     def __init__(self, parent, step, world, sda, now, done, features, pending):
         self.parent, self.step, self.world, self.sda = parent, step, world, sda
         self.now, self.done, self.features, self.pending = now, done, features, pending
-        self.score, self.serial = 0.0, 0
+        self.score, self.serial, self.bound = 0.0, 0, now
 
     def steps(self) -> List[StepRecord]:
-        """The steps from the first to this prefix's last."""
+        """Return the steps from the first to this prefix's last."""
         out, node = [], self
         while node is not None and node.step is not None:
             out.append(node.step)
@@ -184,7 +188,7 @@ class Searcher:
         return self.thin(out, now), None
 
     def _ready_fast(self, prefix: Prefix) -> Tuple[List[Candidate], Optional[Tuple[str, str]]]:
-        """The same for problems without POs and with one window per task, vectorized."""
+        """Return the same for problems without POs and with one window per task, vectorized."""
         np = self.np
         now = prefix.now
         idx = np.fromiter(prefix.pending, dtype=np.int64, count=len(prefix.pending))
@@ -274,13 +278,13 @@ class Searcher:
             [j for j in prefix.pending if j != c.task]
         step = StepRecord(c.task, c.transition, c.arrive, c.start, c.end,
                           (c.prereq_delay, c.transition.lower, c.due - prefix.now, c.rtt),
-                          tuple(c.reasons), tuple(notes))
+                          tuple(c.reasons), tuple(notes), c.due)
         child = Prefix(prefix, step, world, sda_state, c.end, prefix.done + 1, None, pending)
         child.serial = next(self.serial)
         return child
 
     def dead_end(self, prefix: Prefix) -> Optional[Tuple[str, str]]:
-        """Update-deadline check: can every remaining task still meet its deadline?
+        """Update-deadline check: tell whether some remaining task must miss its deadline.
 
         Uses the domain's optimistic transitions (lower bounds), the countdowns of finished
         prerequisites and chains through unfinished ones; returns (column, message).
@@ -291,37 +295,42 @@ class Searcher:
         if self.fast:
             np = self.np
             idx = np.fromiter(pending, dtype=np.int64, count=len(pending))
-            start = np.maximum(prefix.now + self.domain.vector_delays(prefix.world, idx,
-                                                                       optimistic=True),
-                               self.v_open[idx])
-            late = start + self.v_dur[idx] > self.v_due[idx] + EPS
+            delays = self.domain.vector_delays(prefix.world, idx, optimistic=True)
+            start = np.maximum(prefix.now + delays, self.v_open[idx])
+            ends = start + self.v_dur[idx]
+            late = ends > self.v_due[idx] + EPS
             if not late.any():
+                prefix.bound = max(prefix.now, float(ends.max()))
                 return None
-            j = int(idx[int(np.argmax(late))])
-            self._fail(self.tasks[j].name)
+            k = int(np.argmax(late))
+            j = int(idx[k])
+            self._fail(self.tasks[j].name, prefix)
             return 'absolute', (f'{self.tasks[j].name} can no longer meet its deadline '
-                                f'{self.v_due[j]:g}')
+                                f'{self.v_due[j]:g} (earliest {float(ends[k]):g})')
         tasks = [self.tasks[j] for j in pending]
         opt = self.domain.optimistic_delays(prefix.world, tasks)
-        now, sda, state = prefix.now, self.sda, prefix.sda
+        now, sda = prefix.now, self.sda
         earliest: Dict[int, float] = {}
+        bound = now
         for j, task, d in zip(pending, tasks, opt):
             base = now + d
-            due_rel, kind = INF, 'absolute'
+            due_rel = INF
             if self.has_pos and sda.column[j]:
                 base, due_rel = self._chain_bound(prefix, j, base, earliest)
             if base == INF:
                 continue
             start = task.window.earliest_start(base, task.duration.lower)
             if start is None:
-                self._fail(task.name)
+                self._fail(task.name, prefix)
                 return 'absolute', (f'{task.name} can no longer be done inside its window '
                                     f'(earliest {base:g}, ends {task.window.deadline:g})')
             end = start + task.duration.lower
             if end > due_rel + EPS:
-                self._fail(task.name)
+                self._fail(task.name, prefix)
                 return 'relative', (f'{task.name} misses a relative deadline at {due_rel:g} '
                                     f'(earliest {end:g})')
+            bound = max(bound, end)
+        prefix.bound = bound
         return None
 
     def _chain_bound(self, prefix: Prefix, j: int, base: float,
@@ -384,8 +393,20 @@ class Searcher:
                                   ett, parent_ett - ett)
         child.score = expansion_score(child.features, self.weights)
 
-    def _fail(self, name: str) -> None:
+    def select(self, p: Prefix) -> float:
+        """Return the key of the front's order (higher first).
+
+        ``depth``: the deepest prefix first, the rating breaking ties (the search keeps to
+        its first intuition, 4.2.1); ``best``: the rating alone.
+        """
+        if self.options.strategy == 'depth':
+            return p.done * 1e9 + p.score
+        return p.score
+
+    def _fail(self, name: str, prefix: Optional[Prefix] = None) -> None:
         self.failures[name] = self.failures.get(name, 0) + 1
+        if prefix is not None:
+            prefix.sda = self.sda.fail(prefix.sda, self.sda.index[name])
 
     def _say(self, text: str) -> None:
         if self.trace is not None:
@@ -415,6 +436,13 @@ class Searcher:
         backup: List[Tuple[float, int, Prefix]] = []      # min-heap on (score, serial)
         last = None
         reason = 'infeasible: no schedule meets every constraint'
+        optimize = self.options.optimize
+        if optimize is None:       # structured problems; workstation tours use improve.py
+            optimize = n <= 40 and bool(sda.pos or any(sda.conditionals))
+        extra = self.options.optimize_expansions or 100 * n + 500
+        best_done: Optional[Prefix] = None
+        stats['pruned'] = 0
+        stats['solutions'] = 0
         while True:
             if not front:
                 if not backup:
@@ -423,10 +451,16 @@ class Searcher:
                 backup.remove(best)
                 heapq.heapify(backup)
                 front.append(best[2])
-            if stats['prefixes_expanded'] >= budget:
+            if best_done is not None and stats['prefixes_expanded'] >= extra:
+                break
+            if best_done is None and stats['prefixes_expanded'] >= budget:
                 reason = f'infeasible: search budget of {budget} expansions exhausted'
                 break
-            k = max(range(len(front)), key=lambda i: (front[i].score, -front[i].serial))
+            k = max(range(len(front)), key=lambda i: (self.select(front[i]), -front[i].serial))
+            if best_done is not None and front[k].bound >= best_done.now - EPS:
+                front.pop(k)
+                stats['pruned'] += 1
+                continue
             prefix = front.pop(k)
             stats['prefixes_expanded'] += 1
             if last is not None and prefix.parent is not last:
@@ -438,16 +472,13 @@ class Searcher:
                 self._trace_prefix(prefix)
             children, critic = self.expand(prefix)
             changed = False
-            if critic:
-                column, message = critic
-                self._say(f'Dead end ({column}): {message}')
-                reason = f'infeasible: {message}'
             if self.board.tick():
                 changed = True
-            if critic and critic[0] in ('absolute', 'relative', 'resource'):
-                kind = {'absolute': 'deadline', 'relative': 'deadline'}.get(critic[0],
-                                                                              'resource')
-                changed = self.board.fire(kind, critic[0]) or changed
+            if critic:
+                kind, column, message = critic
+                self._say(f'Dead end, {kind} critic ({column}): {message}')
+                reason = f'infeasible: {message}'
+                changed = self.board.fire(kind, column) or changed
             if changed:
                 self.weights = self.board.weights()
                 for p in front:
@@ -460,8 +491,18 @@ class Searcher:
             stats['prefixes_generated'] += len(children)
             complete = [c for c in children if not c.pending]
             if complete:
-                best = max(complete, key=lambda p: (p.score, -p.serial))
-                return self._outcome(best, '', stats, cpu0)
+                best = min(complete, key=lambda p: (p.now, -p.score, p.serial))
+                if best_done is None or best.now < best_done.now - EPS:
+                    best_done = best
+                    stats['solutions'] += 1
+                    stats.setdefault('first_finish', round(best.now, 6))
+                    stats.setdefault('first_solution_expansions', stats['prefixes_expanded'])
+                    self._say(f'Complete schedule finishing at {best.now:g}')
+                if not optimize:
+                    return self._outcome(best_done, '', stats, cpu0)
+                children = [c for c in children if c.pending]
+            if best_done is not None:
+                children = [c for c in children if c.bound < best_done.now - EPS]
             children.sort(key=lambda p: (-p.score, p.serial))
             keep, spill = children[:bush], children[bush:]
             front.extend(keep)
@@ -474,20 +515,24 @@ class Searcher:
             while len(backup) > backup_max:
                 heapq.heappop(backup)
                 stats['dropped'] += 1
+        if best_done is not None:
+            return self._outcome(best_done, '', stats, cpu0)
         if self.failures:
             worst = sorted(self.failures.items(), key=lambda kv: -kv[1])[:3]
             reason += ' (most failed: ' + ', '.join(f'{k} x{v}' for k, v in worst) + ')'
         return self._outcome(None, reason, stats, cpu0)
 
-    def expand(self, prefix: Prefix) -> Tuple[List[Prefix], Optional[Tuple[str, str]]]:
-        """The feasible, rated daughters of a prefix, or a dead end."""
+    def expand(self, prefix: Prefix) -> Tuple[List[Prefix], Optional[Tuple[str, str, str]]]:
+        """Return the feasible, rated daughters of a prefix, or a dead end.
+
+        A dead end comes back as (critic, Table 4.1 column, message).
+        """
         cands, dead = self.ready(prefix)
         if dead:
             kind, message = dead
             if kind == 'impending-deadline':
-                self.board.fire('impending-deadline', '')
-                return [], ('absolute', message)
-            return [], ('resource', message)
+                return [], ('impending-deadline', 'absolute', message)
+            return [], ('resource', 'resource', message)
         sampled = self.sampled
         cands = self._potential_deadline(cands)
         children = []
@@ -503,7 +548,9 @@ class Searcher:
                 continue
             live.append(c)
         if not live:
-            return [], failure or ('resource', 'no feasible expansion')
+            if failure:
+                return [], ('deadline', failure[0], failure[1])
+            return [], ('resource', 'resource', 'no feasible expansion')
         if failure:
             self.board.fire('deadline', failure[0])
             self.weights = self.board.weights()
@@ -532,8 +579,38 @@ class Searcher:
                 or self.sda.conditionals[c.task]]
         if len(kept) < len(cands):
             self.board.fire('potential-deadline')
-            self._say(f'Critically removing {", ".join(self.tasks[c.task].name for c in cands if c not in kept)}')
+            gone = ', '.join(self.tasks[c.task].name for c in cands if c not in kept)
+            self._say(f'Critically removing {gone}')
         return kept
+
+    def follow(self, order: Sequence[int], reasons=None) -> Optional[Prefix]:
+        """Simulate a given order of tasks (re-simulation after improvement, tests)."""
+        sda = self.sda
+        prefix = Prefix(None, None, self.domain.initial_world, sda.initial(), self.t0, 0,
+                        None, sda.pending(sda.initial()))
+        for j in order:
+            if j not in prefix.pending:
+                return None
+            cd = sda.countdown(prefix.sda, j)
+            if cd is None:
+                return None
+            task = self.tasks[j]
+            tr = self.domain.transitions(prefix.world, prefix.now, [task])[0]
+            if tr is None:
+                return None
+            arrive = prefix.now + tr.lower
+            start = task.window.earliest_start(max(arrive, cd[0]), task.duration.lower)
+            if start is None:
+                return None
+            end = start + task.duration.lower
+            due = min(cd[1], task.window.deadline_for(start))
+            if end > due + EPS:
+                return None
+            c = Candidate(j, tr, arrive, cd[0], start, end, due, 'absolute',
+                          max(0.0, cd[0] - prefix.now),
+                          list((reasons or {}).get(j, [])))
+            prefix = self.make_child(prefix, c)
+        return prefix
 
     # --- trace and outcome ----------------------------------------------------------------
 

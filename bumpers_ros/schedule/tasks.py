@@ -84,14 +84,14 @@ class ExecutionWindow:
         return None
 
     def deadline_for(self, start: float) -> float:
-        """The end of the window a task started at ``start`` must be done in."""
+        """Return the end of the window a task started at ``start`` must be done in."""
         for lo, hi in self.windows:
             if start <= hi + EPS:
                 return hi
         return -INF
 
     def tightened(self, may_start: float, deadline: float) -> 'ExecutionWindow':
-        """The window clipped to [may_start, deadline] (temporal propagation, 7.2.1)."""
+        """Return the window clipped to [may_start, deadline] (temporal propagation, 7.2.1)."""
         spans = tuple((max(lo, may_start), min(hi, deadline)) for lo, hi in self.windows
                       if max(lo, may_start) <= min(hi, deadline))
         return ExecutionWindow(spans) if spans else self

@@ -34,8 +34,14 @@ class TravelTable:
         return cls(names, np.sqrt((diff ** 2).sum(axis=2)))
 
     @classmethod
-    def from_distances(cls, table: Mapping[str, Mapping[str, float]]) -> 'TravelTable':
-        """A (possibly one-sided) table, made symmetric and closed by Floyd-Warshall."""
+    def from_distances(cls, table: Mapping[str, Mapping[str, float]],
+                       direct: bool = False) -> 'TravelTable':
+        """Return a (possibly one-sided) table, made symmetric and closed by Floyd-Warshall.
+
+        With ``direct`` the given entries stay as they are (travel takes the direct road
+        even where a detour through other places is shorter); only missing pairs are
+        filled with shortest paths.
+        """
         names = list(dict.fromkeys(list(table) + [b for row in table.values() for b in row]))
         index = {n: k for k, n in enumerate(names)}
         m = np.full((len(names), len(names)), math.inf)
@@ -45,9 +51,11 @@ class TravelTable:
                 i, j = index[a], index[b]
                 m[i, j] = min(m[i, j], float(d))
                 m[j, i] = min(m[j, i], float(d))
+        given = np.isfinite(m)
+        closed = m
         for k in range(len(names)):
-            m = np.minimum(m, m[:, k:k + 1] + m[k:k + 1, :])
-        return cls(names, m)
+            closed = np.minimum(closed, closed[:, k:k + 1] + closed[k:k + 1, :])
+        return cls(names, np.where(given, m, closed) if direct else closed)
 
     def distance(self, a: str, b: str) -> float:
         """Shortest distance from a to b."""
@@ -121,7 +129,7 @@ class PlacesDomain(Domain):
 
 
 def build(doc: Mapping, start: Mapping, fail) -> PlacesDomain:
-    """The domain from a problem document (``fail(entry, reason)`` raises ProblemError)."""
+    """Return the domain from a problem document (``fail(entry, reason)`` raises ProblemError)."""
     table = travel_table(doc, fail)
     speed = doc.get('speed', 1.0)
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not speed > 0 \
@@ -133,8 +141,8 @@ def build(doc: Mapping, start: Mapping, fail) -> PlacesDomain:
     return PlacesDomain(table, place, float(speed))
 
 
-def travel_table(doc: Mapping, fail, key_coords='coordinates', key_dist='distances') \
-        -> TravelTable:
+def travel_table(doc: Mapping, fail, key_coords='coordinates', key_dist='distances',
+                 direct: bool = False) -> TravelTable:
     """Read ``coordinates`` or ``distances`` (exactly one) into a TravelTable."""
     has_c, has_d = key_coords in doc, key_dist in doc
     if has_c == has_d:
@@ -157,7 +165,7 @@ def travel_table(doc: Mapping, fail, key_coords='coordinates', key_dist='distanc
         for b, d in row.items():
             if not _number(d) or d < 0:
                 fail(f'{key_dist}.{a}.{b}', f'must be a distance >= 0, got {d!r}')
-    result = TravelTable.from_distances(table)
+    result = TravelTable.from_distances(table, direct)
     gaps = result.unreachable()
     if gaps:
         fail(key_dist, f'no path between {gaps[0]}')
@@ -165,7 +173,7 @@ def travel_table(doc: Mapping, fail, key_coords='coordinates', key_dist='distanc
 
 
 def state(task: Mapping, domain: PlacesDomain, fail) -> PlaceVisit:
-    """The state object of one task: a visit to ``place`` (default: the task's name)."""
+    """Return the state object of one task: a visit to ``place`` (default: the task's name)."""
     place = task.get('place', task.get('name'))
     if place not in domain.table.index:
         fail('place', f'unknown place {place!r}')

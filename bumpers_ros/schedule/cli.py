@@ -1,0 +1,64 @@
+"""``schedule <problem.yaml>``: solve a problem file offline and print its itinerary.
+
+Prints a table like Table 6.3 (``--json``: the JSON document; ``--trace``: the search as
+Appendix A prints it: ready tasks with their four numbers and reasons, SDA status,
+weights). Exit status: 0 solved, 1 infeasible (the reason is printed), 2 malformed file.
+"""
+
+import argparse
+import json
+import sys
+from typing import List, Optional
+
+from bumpers_ros.schedule.problem import load_problem, ProblemError
+from bumpers_ros.schedule.solver import solve
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    """Entry point of the ``schedule`` console script."""
+    parser = argparse.ArgumentParser(
+        prog='schedule', description='Solve a scheduling problem file (docs/scheduler.md).')
+    parser.add_argument('problem', help='problem file (YAML or JSON), or a name in '
+                                        'config/problems/')
+    parser.add_argument('--json', action='store_true', help='print the JSON document')
+    parser.add_argument('--trace', action='store_true',
+                        help='print the search as Appendix A does (stderr with --json)')
+    parser.add_argument('--no-improve', action='store_true',
+                        help='skip the 2-opt / Or-opt phase of workstation problems')
+    parser.add_argument('--no-propagate', action='store_true',
+                        help='skip temporal constraint propagation (section 7.2.1)')
+    parser.add_argument('--strategy', choices=('depth', 'best'),
+                        help="front order: 'depth' (default) or pure best-first 'best'")
+    parser.add_argument('--no-optimize', action='store_true',
+                        help='stop at the first complete schedule')
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        problem = load_problem(args.problem)
+    except ProblemError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+    options = {}
+    if args.no_improve:
+        options['improve'] = False
+    if args.no_propagate:
+        options['propagate'] = False
+    if args.strategy:
+        options['strategy'] = args.strategy
+    if args.no_optimize:
+        options['optimize'] = False
+    out = sys.stderr if args.json else sys.stdout
+    trace = (lambda line: print(line, file=out)) if args.trace else None
+    result = solve(problem, trace=trace, **options)
+    if args.json:
+        print(json.dumps(result.to_json(), indent=2))
+    else:
+        print(result.table())
+    if not result.feasible:
+        if args.json:
+            print(f'{problem.name}: {result.reason}', file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

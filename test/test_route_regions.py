@@ -1,0 +1,133 @@
+"""Regions and their typing (seed section 2.3), on small synthetic maps and the seed's maps."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bumpers_ros.paths import config_path, map_path
+from bumpers_ros.route.components import label_components
+from bumpers_ros.route.raster import straight_lines
+from bumpers_ros.route.regions import RegionType
+from bumpers_ros.route.settings import load_settings, SettingsError
+from bumpers_ros.route.spatial import build_model
+from bumpers_ros.world import load_map, load_robot, parse_map
+
+ROBOT = load_robot(config_path('robot.yaml'))
+R, D = ROBOT.radius, ROBOT.d_max
+RES = 0.05
+
+
+def model_of(walls, start=(0.5, 0.5), **extra):
+    doc = {'name': 'synthetic', 'robot_start': list(start), 'walls': walls, **extra}
+    return build_model(parse_map(doc), R, D, RES, min_v_region_area=0.02)
+
+
+def type_at(model, x, y):
+    j, i = model.cell(x, y)
+    return model.regions[model.region_grid[j, i]].type
+
+
+def test_a_long_straight_wall_is_2f_and_nothing_in_range_is_0f():
+    m = model_of([{'id': 'w', 'points': [[0, 0], [20, 0]]},
+                  {'id': 'far', 'points': [[0, 12], [20, 12]]}], start=(10, 1))
+    assert type_at(m, 10, 1.0) is RegionType.F2
+    assert type_at(m, 10, 6.0) is RegionType.F0
+
+
+def test_collinear_pieces_that_touch_are_one_wall_but_a_gap_is_a_landmark():
+    far = {'id': 'far', 'points': [[0, 12], [20, 12]]}
+    touching = model_of([{'id': 'a', 'points': [[0, 0], [10, 0]]},
+                         {'id': 'b', 'points': [[10, 0], [20, 0]]}, far], start=(10, 1))
+    assert len(straight_lines(touching.map)) == 2
+    assert type_at(touching, 10, 1.0) is RegionType.F2
+    gap = model_of([{'id': 'a', 'points': [[0, 0], [9.5, 0]]},
+                    {'id': 'b', 'points': [[10.5, 0], [20, 0]]}, far], start=(10, 1))
+    assert type_at(gap, 10, 1.0) is RegionType.F3
+
+
+def test_a_corner_is_3f_and_a_hallway_narrower_than_d_max_is_1f():
+    m = model_of([{'id': 'south', 'points': [[0, 0], [30, 0]]},
+                  {'id': 'north', 'points': [[0, 2.0], [30, 2.0]]},
+                  {'id': 'end', 'points': [[0, 0], [0, 2.0]]}], start=(15, 1))
+    assert type_at(m, 15, 1.0) is RegionType.F1
+    assert type_at(m, 1.0, 1.0) is RegionType.F3
+    hall = next(r for r in m.regions if r.type is RegionType.F1)
+    assert hall.width == pytest.approx(2.0)
+
+
+def test_a_pillar_is_a_landmark_and_polygons_cover_the_cells():
+    m = model_of([{'id': 'room', 'points': [[0, 0], [14, 0], [14, 14], [0, 14], [0, 0]]},
+                  {'id': 'pillar', 'polygon': [[6.8, 6.8], [7.2, 6.8], [7.2, 7.2], [6.8, 7.2]]}],
+                 start=(1, 1))
+    assert type_at(m, 7.0, 6.0) is RegionType.F3
+    j, i = m.cell(7.0, 7.0)
+    assert not m.free[j, i]            # inside the pillar
+    reg = m.regions[m.region_grid[m.cell(7.0, 6.0)]]
+    assert m.region_polygon(reg.id).area == pytest.approx(reg.area, rel=1e-6)
+
+
+def test_free_space_is_the_walls_grown_by_r():
+    m = model_of([{'id': 'w', 'points': [[0, 0], [10, 0]]},
+                  {'id': 'v', 'points': [[0, 3], [10, 3]]}], start=(5, 1))
+    free_y = m.raster.ys[m.free[:, 100]]
+    assert free_y.min() >= R and free_y.min() < R + RES
+    assert free_y.max() <= 3 - R and free_y.max() > 3 - R - RES
+
+
+def test_the_seed_maps_type_as_their_figures():
+    hall = build_model(load_map(map_path('hall_132')), R, D, RES)
+    assert type_at(hall, 10.0, 1.8) is RegionType.F2        # along the south wall
+    assert type_at(hall, 2.0, 2.0) is RegionType.F3         # the start corner
+    assert type_at(hall, 18.0, 2.0) is RegionType.F3        # the far corner
+    gym = build_model(load_map(map_path('gymnasium')), R, D, RES)
+    assert type_at(gym, 12.0, 4.2) is RegionType.F0         # the middle, beside the table
+    assert type_at(gym, 12.0, 2.0) is RegionType.F2
+    second = build_model(load_map(map_path('second_left')), R, D, RES)
+    assert type_at(second, 16.0, 1.0) is RegionType.F1      # hallway between the corridors
+    assert type_at(second, 9.0, 1.0) is RegionType.F3       # passing the first opening
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_component_labelling_matches_a_flood_fill(seed):
+    rng = np.random.default_rng(seed)
+    labels = rng.integers(0, 3, size=(40, 50))
+    valid = rng.random((40, 50)) > 0.2
+    got, n = label_components(labels, valid)
+    # reference: BFS flood fill
+    ref = np.full(labels.shape, -1)
+    count = 0
+    for j0 in range(40):
+        for i0 in range(50):
+            if not valid[j0, i0] or ref[j0, i0] >= 0:
+                continue
+            stack = [(j0, i0)]
+            ref[j0, i0] = count
+            while stack:
+                j, i = stack.pop()
+                for dj, di in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                    a, b = j + dj, i + di
+                    if (0 <= a < 40 and 0 <= b < 50 and valid[a, b] and ref[a, b] < 0
+                            and labels[a, b] == labels[j, i]):
+                        ref[a, b] = count
+                        stack.append((a, b))
+            count += 1
+    assert n == count
+    # same partition: a bijection between the two numberings
+    pairs = {(int(a), int(b)) for a, b in zip(got[valid], ref[valid])}
+    assert len(pairs) == count
+    assert (got[~valid] == -1).all()
+
+
+def test_settings_refuse_bad_values_naming_the_entry(tmp_path):
+    good = load_settings()
+    assert good.resolution > 0 and good.search.weight_0f > good.search.weight_3f
+    text = config_path('route_planner.yaml').read_text()
+    bad = tmp_path / 'route.yaml'
+    bad.write_text(text.replace('weight_3f: 1.3', 'weight_3f: -1'))
+    with pytest.raises(SettingsError, match=r'route\.yaml: search\.weight_3f: -1 must be'):
+        load_settings(bad)
+    bad.write_text(text.replace('turn_deg:', 'turn_degrees:'))
+    with pytest.raises(SettingsError, match='route: unknown key'):
+        load_settings(bad)
+    assert math.isfinite(good.route.turn_deg)

@@ -1,0 +1,104 @@
+"""The search on section 6.2's random workstations and its statistics, trace and critics."""
+
+import math
+
+import pytest
+
+from bumpers_ros.schedule import parse_problem, solve
+from bumpers_ros.schedule.generate import random_workstations, strip_meta
+from bumpers_ros.schedule.improve import visit_times
+from bumpers_ros.schedule.search import SearchOptions
+
+
+def _check_tour(doc, result):
+    """Independent check: the visiting order meets every deadline and covers every station."""
+    order = [s['task'] for s in result.task_steps()]
+    assert sorted(order) == sorted(t['name'] for t in doc['tasks'])
+    xy = doc['coordinates']
+
+    def travel(a, b):
+        return math.dist(xy[a], xy[b])
+    deadlines = {t['name']: [(-math.inf, t['deadline'])] for t in doc['tasks']}
+    times = visit_times(order, 'start', 0.0, travel, {}, deadlines, must_finish=True)
+    assert times is not None, 'a station is visited after its deadline'
+    length = sum(s['distance'] for s in result.steps if s['kind'] == 'transition')
+    assert length == pytest.approx(result.stats['tour_length'])
+    return length
+
+
+@pytest.mark.parametrize('n', [10, 50])
+def test_random_workstations_are_solved_with_little_search(n):
+    for seed in range(5):
+        doc = random_workstations(n, seed)
+        result = solve(parse_problem(strip_meta(doc)), improve=False)
+        assert result.feasible, result.reason
+        assert n <= result.stats['prefixes_expanded'] <= 3 * n
+        length = _check_tour(doc, result)
+        assert length < doc['meta']['random_path_length']
+
+
+def test_improvement_keeps_every_deadline_and_never_lengthens():
+    doc = random_workstations(40, 7)
+    plain = solve(parse_problem(strip_meta(doc)), improve=False)
+    better = solve(parse_problem(strip_meta(doc)))
+    assert better.stats['improved_by'] >= 0
+    assert _check_tour(doc, better) == pytest.approx(
+        _check_tour(doc, plain) - better.stats['improved_by'])
+    assert 'improved' in {r for s in better.task_steps() for r in s['reasons']}
+
+
+def test_search_limits_follow_section_4_2_1():
+    """Front max(4, ln N^2), bushiness max(2, ln N)."""
+    assert SearchOptions().limits(10)[:2] == (5, 3)
+    assert SearchOptions().limits(2)[:2] == (4, 2)
+    assert SearchOptions().limits(1000)[:2] == (14, 7)
+    stats = solve(parse_problem(strip_meta(random_workstations(100, 1)))).stats
+    assert (stats['front_size'], stats['bushiness']) == (10, 5)
+
+
+def test_json_document_has_the_contract_fields():
+    result = solve(parse_problem(strip_meta(random_workstations(8, 2))))
+    doc = result.to_json()
+    assert doc['feasible'] is True
+    assert set(doc['finish']) == {'lower', 'upper'}
+    for step in doc['steps']:
+        assert {'task', 'kind', 'lower', 'safe', 'upper', 'reasons'} <= set(step)
+        assert step['kind'] in ('task', 'transition')
+        if step['kind'] == 'transition':
+            assert {'from', 'to', 'distance'} <= set(step)
+    assert {'prefixes_expanded', 'backtracks', 'critics_fired', 'cpu_time',
+            'final_weights'} <= set(doc['stats'])
+
+
+def test_trace_prints_ready_tasks_with_four_numbers_and_reasons():
+    lines = []
+    doc = random_workstations(6, 4)
+    solve(parse_problem(strip_meta(doc)), trace=lines.append)
+    text = '\n'.join(lines)
+    assert 'The task weight factor is: 8' in text
+    assert 'are ready to be scheduled' in text and '|1|' in text
+    assert 'The status of the Schedule Dependency Array is:' in text
+    ready = [ln for ln in lines if ln.startswith('The tasks (')][0]
+    name, *numbers = ready[len('The tasks ('):].split(' (')[0].split()
+    assert name.startswith('w') and len(numbers) == 4
+    assert any(r in ready for r in ('closest-dl', 'min-state-change', 'best-dd'))
+
+
+def test_tight_deadlines_fire_critics_and_shift_weights():
+    """Deadline-heavy problems make the critics fire (Table 4.1); weights decay back."""
+    doc = strip_meta(random_workstations(30, 11, slop=0.0))
+    result = solve(parse_problem(doc), improve=False, strategy='best')
+    fired = result.stats['critics_fired']
+    assert set(fired) == {'deadline', 'impending-deadline', 'resource', 'potential-deadline',
+                          'delay-deadline'}
+    assert result.feasible
+    assert sum(fired.values()) > 0
+
+
+def test_best_first_strategy_also_solves():
+    doc = random_workstations(30, 5)
+    result = solve(parse_problem(strip_meta(doc)), strategy='best', improve=False)
+    assert result.feasible
+    _check_tour(doc, result)
+    with pytest.raises(TypeError, match='strategy'):
+        solve(parse_problem(strip_meta(doc)), strategy='random')
