@@ -10,5 +10,6 @@ simulator:
                               # groups not named are drawn from the seed inside their range
     gui: false                # PyBullet GUI window instead of DIRECT (needs a display)
     sonar_rate: 0.0           # periodic pings per second of sim time; 0 = only on /robot/ping
-    state_rate: 20.0          # Hz (sim time) of /robot/joint_states, /sim/ground_truth, /sim/true_joint_states
+    state_rate: 20.0          # Hz (sim time) of /robot/joint_states, /sim/ground_truth and
+                              # /sim/true_joint_states; at most once a wall_period tick
     wall_period: 0.01         # s of wall time between simulation ticks (each runs rtf * period of sim)

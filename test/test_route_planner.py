@@ -157,3 +157,14 @@ def test_payload_carries_every_field_the_instantiator_needs():
                for a, b in zip(doc['segments'], doc['segments'][1:])]
     assert all(chained)
     assert json.loads(text)['schema'] == ROUTE_SCHEMA
+
+
+def test_an_obstructed_goal_moves_within_the_tolerance():
+    pl = planner('second_left')
+    with pytest.raises(RouteRefusal):
+        pl.plan((1.0, 1.0), (12.0, 0.1))                    # 0.1 m from the south wall
+    route = pl.plan((1.0, 1.0), (12.0, 0.1), tolerance=0.3)
+    end = route.points[-1]
+    assert abs(end[0] - 12.0) < 0.05 and R <= end[1] <= 0.1 + 0.3
+    with pytest.raises(RouteRefusal):
+        pl.plan((1.0, 1.0), (12.0, 0.1), tolerance=0.05)

@@ -91,3 +91,31 @@ def test_distance_tables_must_connect_every_place():
     assert 'no path' in _error(doc).reason
     doc['distances'] = {'home': {'bank': 5, 'shop': 4}}
     assert parse_problem(doc).domain.table.distance('bank', 'shop') == 9   # via home
+
+
+def test_corrupted_files_give_problem_errors_only():
+    """Seeded corruption of the shipped problems: a ProblemError or a solution, no crash."""
+    import random
+    from pathlib import Path
+    import yaml
+    docs = [yaml.safe_load(p.read_text()) for p in
+            sorted((Path(__file__).resolve().parents[1] / 'config' / 'problems').glob('*.yaml'))]
+    junk = [None, 0, -1, 1e308, float('nan'), 'x', [], {}, [1, 2], {'a': 1}, True, [5, 1]]
+    rng = random.Random(5)
+
+    def mutate(d, depth=0):
+        if isinstance(d, (dict, list)) and d:
+            key = rng.choice(list(d)) if isinstance(d, dict) else rng.randrange(len(d))
+            if rng.random() < 0.5 and depth < 4:
+                mutate(d[key], depth + 1)
+            else:
+                d[key] = rng.choice(junk)
+    for _ in range(300):
+        doc = copy.deepcopy(rng.choice(docs))
+        mutate(doc)
+        try:
+            result = solve(parse_problem(doc, 'fuzz.yaml'), optimize_expansions=200)
+        except ProblemError as exc:
+            assert str(exc).startswith('fuzz.yaml: ')
+            continue
+        json.dumps(result.to_json(), allow_nan=False)

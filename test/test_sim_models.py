@@ -166,7 +166,7 @@ def test_head_turns_at_a_finite_rate_with_a_small_error():
 
 
 def scripted_run(seed: int):
-    """A short drive with turns and pings; every pose and reading it produced."""
+    """Drive a short route with turns and pings; return every pose and reading."""
     from test_sim_worlds import block
     world = open_floor(walls=[block('ahead', 3.0, -1.0, 3.5, 1.0),
                               block('left', -1.0, 1.2, 4.0, 1.5)])

@@ -15,7 +15,7 @@ FAR = 200.0     # m: walls this far away never matter
 
 
 def robot(**overrides):
-    """The default robot with ``section__key=value`` overrides (a RobotConfig)."""
+    """Return the default robot with ``section__key=value`` overrides (a RobotConfig)."""
     doc = copy.deepcopy(ROBOT_DOC)
     for name, value in overrides.items():
         section, key = name.split('__')
@@ -24,12 +24,12 @@ def robot(**overrides):
 
 
 def model(**overrides):
-    """The RobotModel of :func:`robot`."""
+    """Return the RobotModel of :func:`robot`."""
     return robot_model(robot(**overrides))
 
 
 def open_floor(surface='tile', start=(0.0, 0.0, 0.0), walls=(), floors=None):
-    """A huge empty room (walls FAR away) with optional extra walls and floor patches."""
+    """Build a huge empty room (walls FAR away) with extra walls and floor patches."""
     box = {'id': 'room', 'points': [[-FAR, -FAR], [FAR, -FAR], [FAR, FAR], [-FAR, FAR],
                                     [-FAR, -FAR + 1]]}
     doc = {'name': 'test', 'robot_start': list(start), 'walls': [box, *walls],
@@ -40,7 +40,7 @@ def open_floor(surface='tile', start=(0.0, 0.0, 0.0), walls=(), floors=None):
 
 
 def block(wall_id, x0, y0, x1, y1, specular=False):
-    """A closed rectangular wall (its faces lie exactly on the given lines)."""
+    """Return a closed rectangular wall (its faces lie exactly on the given lines)."""
     return {'id': wall_id, 'polygon': [[x0, y0], [x1, y0], [x1, y1], [x0, y1]],
             'specular': specular}
 
@@ -89,3 +89,40 @@ def test_uncertain_amounts_given_or_drawn_inside_the_range():
         assert sim.amounts['east'] == 0.7
     with pytest.raises(MapError, match='outside its range'):
         Simulation(nominal, robot(), amounts={'east': 3.0})
+
+
+def test_floor_lookup_agrees_with_the_map():
+    import random
+    from bumpers_ros.sim.world import FloorSurfaces
+    world = open_floor('tile', floors=[
+        {'surface': 'carpet', 'polygon': [[0, 0], [4, 0], [4, 3], [0, 3]]},
+        {'surface': 'tile', 'polygon': [[1, 1], [2, 1], [2, 2], [1, 2]]}])
+    lookup = FloorSurfaces(world)
+    rng = random.Random(0)
+    points = [(rng.uniform(-1, 5), rng.uniform(-1, 4)) for _ in range(300)] + [(0, 0), (1, 1.5)]
+    assert all(lookup.at(x, y) == world.surface_at(x, y) for x, y in points)
+    assert {lookup.at(x, y) for x, y in points} == {'tile', 'carpet'}
+
+
+def test_bad_robot_entries_are_refused_by_name():
+    import pytest
+    from bumpers_ros.world.robot import RobotConfigError
+    cases = {'steering__lost_step_probability': 1.5, 'drift__settle_length': 0.0,
+             'sonar__rays': 2.5, 'head__rate_deg': 'fast'}
+    for key, value in cases.items():
+        entry = key.replace('__', '.')
+        with pytest.raises(RobotConfigError, match=f'<test robot>: {entry}: '):
+            model(**{key: value})
+    with pytest.raises(RobotConfigError, match='drive.speeds: must rise'):
+        model(drive__speeds={'slow': 0.3, 'medium': 0.2, 'fast': 0.4})
+    with pytest.raises(RobotConfigError, match='surfaces.carpet.coast_deceleration: missing'):
+        model(surfaces__carpet={'floor_echo_probability': 0.5})
+
+
+def test_floor_surface_unknown_to_the_robot_is_refused():
+    import pytest
+    from bumpers_ros.sim.simulation import Simulation
+    from bumpers_ros.world.map import MapError
+    world = open_floor('linoleum')
+    with pytest.raises(MapError, match="surface 'linoleum' is not in the robot file"):
+        Simulation(world, robot())

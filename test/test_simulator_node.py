@@ -5,16 +5,13 @@ import math
 from pathlib import Path
 import time
 
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from nav_msgs.msg import Odometry
 import pytest
-
-rclpy = pytest.importorskip('rclpy')
-
-from geometry_msgs.msg import PoseWithCovarianceStamped  # noqa: E402
-from nav_msgs.msg import Odometry  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import JointState, Range  # noqa: E402
-from std_msgs.msg import Empty, String  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState, Range
+from std_msgs.msg import Empty, String
+from std_srvs.srv import Trigger
 
 FAST = 0.3048
 
@@ -106,6 +103,24 @@ def test_simulator_node_interface(nodes, ros):
     assert proc.poll() is None
 
 
+def test_parse_command_refuses_what_it_cannot_execute():
+    from bumpers_ros.nodes.simulator import parse_command
+    ok = parse_command(cmd(['head', 'drive_wheel'], position=[0.5, 0.0], velocity=[0.1, 0.2]),
+                       FAST)
+    assert ok == {'head': 0.5, 'head_speed': 0.1, 'drive': 0.2}
+    bad = [(cmd([]), 'no joint names'),
+           (cmd(['wheel'], velocity=[0.1]), "unknown joint.*'wheel'"),
+           (cmd(['head', 'head'], position=[0, 0]), 'named twice'),
+           (cmd(['steering', 'head'], position=[0.1]), r'position\[\] has 1 values for 2'),
+           (cmd(['steering'], position=[float('inf')]), 'non-finite'),
+           (cmd(['drive_wheel'], position=[0.1]), 'drive_wheel needs velocity'),
+           (cmd(['steering'], velocity=[0.1]), 'steering needs position'),
+           (cmd(['drive_wheel'], velocity=[2.0]), 'beyond FAST')]
+    for msg, reason in bad:
+        with pytest.raises(ValueError, match=reason):
+            parse_command(msg, FAST)
+
+
 def test_bad_files_exit_nonzero_with_the_loaders_message(nodes, tmp_path):
     bad_robot = tmp_path / 'robot.yaml'
     text = Path(__file__).resolve().parents[1].joinpath('config', 'robot.yaml').read_text()
@@ -114,9 +129,17 @@ def test_bad_files_exit_nonzero_with_the_loaders_message(nodes, tmp_path):
     bad_map.write_text('name: x\nwalls: []\n')
     procs = [nodes.start('simulator', robot=str(bad_robot)),
              nodes.start('simulator', map=str(bad_map))]
+    import os
+    display = os.environ.pop('DISPLAY', None)
+    try:
+        procs.append(nodes.start('simulator', gui=True))
+    finally:
+        if display is not None:
+            os.environ['DISPLAY'] = display
     for p in procs:
         p.wait(20)
     assert procs[0].returncode != 0
     assert 'steering.lost_step_probability' in nodes.output(procs[0])
     assert procs[1].returncode != 0
     assert 'walls' in nodes.output(procs[1]) and str(bad_map) in nodes.output(procs[1])
+    assert procs[2].returncode == 2 and 'DISPLAY is unset' in nodes.output(procs[2])

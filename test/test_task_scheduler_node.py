@@ -5,8 +5,7 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip('rclpy')
-from std_msgs.msg import String  # noqa: E402
+String = pytest.importorskip('std_msgs.msg').String
 
 PROBLEMS = Path(__file__).resolve().parents[1] / 'config' / 'problems'
 

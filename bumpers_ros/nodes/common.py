@@ -63,9 +63,14 @@ class BumpersNode(Node):
 
     def event(self, level: str, kind: str, message: str, **extra) -> None:
         """Log and publish an event on ``/bumpers/events`` (level: info, warn, error)."""
-        log = {'info': self.get_logger().info, 'warn': self.get_logger().warning,
-               'error': self.get_logger().error}.get(level, self.get_logger().info)
-        log(f'[{kind}] {message}')
+        # rclpy fixes a call site's severity on first use: one logging line per level.
+        text = f'[{kind}] {message}'
+        if level == 'error':
+            self.get_logger().error(text)
+        elif level == 'warn':
+            self.get_logger().warning(text)
+        else:
+            self.get_logger().info(text)
         self._events.publish(String(data=event_payload(self.get_name(), level, kind, message,
                                                        **extra)))
 

@@ -8,7 +8,8 @@ Services (nav_msgs/srv/GetPlan):
 
 A refused query (start or goal not finite, outside the map, inside a wall, unreachable, a frame
 other than ``map``) answers an empty Path and publishes the reason on ``/bumpers/events``. A
-start with an empty frame id and a zero pose means the map's ``robot_start``.
+start with an empty frame id and a zero pose means the map's ``robot_start``; the request's
+``tolerance`` lets an obstructed goal move that far to free space.
 
 Also publishes, latched: ``/map`` (nav_msgs/OccupancyGrid of the walls) and
 ``/route_planner/regions`` (visualization_msgs/MarkerArray: cells coloured by region type,
@@ -103,7 +104,8 @@ class RoutePlannerNode(BumpersNode):
         """Check the request, plan, and draw the route; None (and an event) if refused."""
         try:
             start, goal = self._endpoints(request)
-            route = self.planner.plan(start, goal)
+            tolerance = float(request.tolerance)
+            route = self.planner.plan(start, goal, tolerance if math.isfinite(tolerance) else 0.0)
         except RouteRefusal as exc:
             self.event('warn', 'route_refused', f'{service}: {exc}', reason=exc.kind,
                        service=service)

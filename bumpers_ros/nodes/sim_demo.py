@@ -32,7 +32,7 @@ def parse_args(argv):
 
 
 def simulator_executable() -> Path:
-    """The ``simulator`` installed next to this program (``lib/bumpers_ros/``)."""
+    """Return the ``simulator`` installed next to this program (``lib/bumpers_ros/``)."""
     return Path(sys.argv[0]).resolve().parent / 'simulator'
 
 
@@ -105,7 +105,7 @@ class Driver:
         from bumpers_ros.sim.tricycle import advance, TricyclePose
         self.joints = msg
         enc, steer = msg.position[0], msg.position[1]
-        if self.dead_reckoning is None and self.truth is not None:
+        if self.dead_reckoning is None and self.truth is not None:   # standing at the start
             p = self.truth.pose.pose
             self.dead_reckoning = TricyclePose(p.position.x, p.position.y, _yaw(p.orientation))
             self._last_encoder = enc
@@ -119,7 +119,10 @@ class Driver:
         self.node.destroy_node()
 
     def now(self) -> float:
-        return 0.0 if self.clock is None else self.clock.clock.sec + self.clock.clock.nanosec * 1e-9
+        """Latest sim time heard on /clock."""
+        if self.clock is None:
+            return 0.0
+        return self.clock.clock.sec + self.clock.clock.nanosec * 1e-9
 
     def wait(self, predicate: Callable[[], bool], what: str) -> None:
         while not predicate():
@@ -158,7 +161,11 @@ class Driver:
         return self.sonar[n]
 
     def record(self, action: str, reading=None) -> None:
+        """One table row from a state whose counters and truth carry the same stamp."""
         self.sleep(0.06)
+        stamp = lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)  # noqa: E731
+        self.wait(lambda: stamp(self.joints) == stamp(self.truth) == stamp(self.true_joints),
+                  'a consistent state')
         j, tj, p = self.joints, self.true_joints, self.truth.pose.pose
         yaw = _yaw(p.orientation)
         expected = None
@@ -167,7 +174,8 @@ class Driver:
             expected = cone_range(self.world, p.position.x, p.position.y, beam,
                                   reading.field_of_view / 2, reading.max_range)
         dr = self.dead_reckoning
-        self.rows.append((self.now(), action, j.position[0], tj.position[0],
+        st = self.truth.header.stamp
+        self.rows.append((st.sec + st.nanosec * 1e-9, action, j.position[0], tj.position[0],
                           math.degrees(j.position[1]), math.degrees(tj.position[1]),
                           math.degrees(j.position[2]), math.degrees(tj.position[2]),
                           None if reading is None else reading.range, expected,
@@ -180,7 +188,7 @@ def _yaw(q) -> float:
 
 
 def cone_range(world, x: float, y: float, beam: float, phi: float, d_max: float) -> float:
-    """Nearest wall in the sonar cone on the (nominal) map from a pose: what a perfect sonar reads."""
+    """Return what a perfect sonar reads from a pose on the nominal map: the nearest wall."""
     from shapely.geometry import LineString, Point
     best, origin = d_max, Point(x, y)
     walls = [w.geometry.boundary if w.closed else w.geometry for w in world.walls]
@@ -195,7 +203,7 @@ def cone_range(world, x: float, y: float, beam: float, phi: float, d_max: float)
 
 
 def script(d: Driver) -> None:
-    """The scripted route: (command, then what to record)."""
+    """Drive the scripted route, recording a table row after each move."""
     d.record('start')
     d.turn_head(-math.pi / 2)
     d.record('head -90 (right wall)', d.ping())
@@ -262,13 +270,15 @@ def main(argv=None):
     try:
         driver = Driver(proc, time.monotonic() + args.timeout, world, wheelbase)
         driver.wait(lambda: driver.joints is not None and driver.truth is not None
-                    and driver.true_joints is not None and driver.clock is not None,
+                    and driver.true_joints is not None and driver.clock is not None
+                    and driver.dead_reckoning is not None,
                     'the simulator to start')
         driver.wait(lambda: driver.cmd.get_subscription_count() > 0
                     and driver.ping_pub.get_subscription_count() > 0, 'the simulator to listen')
         print(f'sim_demo: map {world.name}, seed {args.seed}, real-time factor '
-              f'{args.real_time_factor:g}; counters (c) versus truth (t); "map" is what a '
-              'perfect sonar reads from the true pose on the nominal map')
+              f'{args.real_time_factor:g}, simulator pid {proc.pid}; counters (c) versus truth '
+              '(t); "map" is what a perfect sonar reads from the true pose on the nominal map',
+              flush=True)
         script(driver)
         print_table(driver.rows)
         dr, p = driver.dead_reckoning, driver.truth.pose.pose.position

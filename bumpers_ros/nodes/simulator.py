@@ -35,13 +35,13 @@ CLOCK_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
 
 
 def node_defaults() -> dict:
-    """The node's parameter defaults: ``config/simulator.yaml`` (the one place they live)."""
+    """Read the node's parameter defaults from ``config/simulator.yaml`` (their one place)."""
     doc = yaml.safe_load(paths.config_path(PARAMS_FILE).read_text())
     return dict(doc['simulator']['ros__parameters'])
 
 
 def stamp(t: float) -> Time:
-    """A builtin_interfaces/Time of sim seconds."""
+    """Convert sim seconds to a builtin_interfaces/Time."""
     sec = int(math.floor(t))
     return Time(sec=sec, nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
 
@@ -111,7 +111,7 @@ class SimulatorNode(BumpersNode):
             self.sim = Simulation(nominal, robot, seed=int(get('seed')), step=float(get('step')),
                                   amounts=amounts, start=str(get('start')) or None,
                                   gui=bool(get('gui')), sonar_rate=float(get('sonar_rate')))
-        except (MapError, RobotConfigError, ValueError, OSError) as exc:
+        except (MapError, RobotConfigError, ValueError, OSError, RuntimeError) as exc:
             raise StartupError(str(exc)) from None
         self.state_period = 1.0 / max(float(get('state_rate')), 1e-3)
         self._next_state = 0.0
@@ -134,7 +134,8 @@ class SimulatorNode(BumpersNode):
         s = self.sim.start
         self.event('info', 'world_built',
                    f'map {self.sim.world.name} ({self.map_file()}), seed {self.sim.seed}, '
-                   f'uncertain amounts: {amounts_text}; start ({s.x:.3f}, {s.y:.3f}, {s.yaw:.3f}); '
+                   f'uncertain amounts: {amounts_text}; '
+                   f'start ({s.x:.3f}, {s.y:.3f}, {s.yaw:.3f}); '
                    f'D_max {self.sim.model.d_max:.3f} m; real-time factor {self.rtf:g}',
                    amounts=self.sim.amounts, seed=self.sim.seed, start=list(s))
         self._budget = 0.0
@@ -143,7 +144,7 @@ class SimulatorNode(BumpersNode):
         self.timer = self.create_timer(float(get('wall_period')), self.on_tick)
 
     def event(self, level: str, kind: str, message: str, **extra) -> None:
-        """Log and publish an event (one logger call site per level).
+        """Log and publish an event, with one logger call site per level.
 
         rclpy refuses a second severity from the same call site, which the shared
         ``BumpersNode.event`` has ('Logger severity cannot be changed between calls').
@@ -209,8 +210,10 @@ class SimulatorNode(BumpersNode):
                     self._publish_sonar(ev)
                 elif isinstance(ev, Collision):
                     self._publish_collision(ev)
-            if self.sim.time >= self._next_state - 1e-9:
-                self._publish_state()
+        # states go out at state_rate of sim time, but at most once a tick: readers act in
+        # wall time, and the counters are cumulative, so the newest state is the one that counts
+        if self.sim.time >= self._next_state - 1e-9:
+            self._publish_state()
         self.pub_clock.publish(Clock(clock=stamp(self.sim.time)))
 
     # --- outputs ------------------------------------------------------------------------

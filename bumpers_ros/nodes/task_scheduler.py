@@ -15,7 +15,7 @@ import sys
 
 from std_msgs.msg import String
 
-from bumpers_ros.nodes.common import BumpersNode, event_payload, LATCHED, run, SENSOR_QOS
+from bumpers_ros.nodes.common import BumpersNode, LATCHED, run, SENSOR_QOS
 from bumpers_ros.payload import encode
 from bumpers_ros.schedule import parse_problem, ProblemError, solve
 from bumpers_ros.schedule.problem import parse_text
@@ -40,22 +40,6 @@ class TaskScheduler(BumpersNode):
         self.create_subscription(String, '/bumpers/plans', self._on_plans, LATCHED)
         self.get_logger().info('task_scheduler ready: /task_scheduler/problem, /bumpers/plans')
 
-    def event(self, level: str, kind: str, message: str, **extra) -> None:
-        """Log and publish an event; one logging call site per severity.
-
-        rclpy refuses a call site that logs at different severities ('Logger severity
-        cannot be changed between calls'), so each level gets its own line here.
-        """
-        text = f'[{kind}] {message}'
-        if level == 'error':
-            self.get_logger().error(text)
-        elif level == 'warn':
-            self.get_logger().warning(text)
-        else:
-            self.get_logger().info(text)
-        self._events.publish(String(data=event_payload(self.get_name(), level, kind, message,
-                                                       **extra)))
-
     def _options(self):
         return {'improve': bool(self.get_parameter('improve').value),
                 'propagate': bool(self.get_parameter('propagate').value)}
@@ -67,6 +51,16 @@ class TaskScheduler(BumpersNode):
             self.event('error', 'scheduler_failed', f'{problem.name}: {exc!r}',
                        problem=problem.name)
             return None
+
+    def _publish(self, publisher, schema: str, label: str, **fields) -> bool:
+        """Encode and publish a payload; an unencodable result becomes an event."""
+        try:
+            publisher.publish(String(data=encode(schema, **fields)))
+            return True
+        except (TypeError, ValueError) as exc:
+            self.event('error', 'scheduler_failed', f'{label}: cannot encode result ({exc})',
+                       problem=label)
+            return False
 
     def _on_problem(self, msg: String) -> None:
         topic = '/task_scheduler/problem'
@@ -80,14 +74,19 @@ class TaskScheduler(BumpersNode):
         except ProblemError as exc:
             self.event('error', 'bad_problem', str(exc), topic=topic, entry=exc.entry,
                        reason=exc.reason)
-            self._solutions.publish(String(data=encode(
-                SOLUTION_SCHEMA, name=None, feasible=False, error=str(exc))))
+            self._publish(self._solutions, SOLUTION_SCHEMA, topic, name=None, feasible=False,
+                          error=str(exc))
+            return
+        except Exception as exc:             # e.g. a YAML bomb: refuse, keep serving
+            self.event('error', 'bad_problem', f'{topic}: cannot read problem ({exc!r})',
+                       topic=topic)
             return
         result = self._solve(problem)
         if result is None:
             return
-        doc = result.to_json()
-        self._solutions.publish(String(data=encode(SOLUTION_SCHEMA, name=problem.name, **doc)))
+        if not self._publish(self._solutions, SOLUTION_SCHEMA, problem.name,
+                             name=problem.name, **result.to_json()):
+            return
         level = 'info' if result.feasible else 'warn'
         self.event(level, 'solved' if result.feasible else 'infeasible',
                    f'{problem.name}: ' + (f'finish {result.finish["lower"]:g}'
@@ -110,11 +109,16 @@ class TaskScheduler(BumpersNode):
             self.event('error', 'bad_problem', str(exc), topic=topic, goal_id=goal,
                        entry=exc.entry, reason=exc.reason)
             return
+        except Exception as exc:
+            self.event('error', 'bad_problem', f'{topic}: cannot read problem ({exc!r})',
+                       topic=topic, goal_id=goal)
+            return
         result = self._solve(problem)
         if result is None:
             return
-        self._schedule.publish(String(data=encode(SCHEDULE_SCHEMA, goal_id=goal,
-                                                  **result.to_json())))
+        if not self._publish(self._schedule, SCHEDULE_SCHEMA, problem.name, goal_id=goal,
+                             **result.to_json()):
+            return
         if not result.feasible:
             self.event('warn', 'infeasible', f'goal {goal}: {result.reason}', goal_id=goal)
 

@@ -68,42 +68,67 @@ def find_conduit(model: SpatialModel, start: Point2, goal: Point2, start_node: i
     return found
 
 
-def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, goal_node: int,
-            w: SearchWeights, allow_0f: bool) -> Optional[Conduit]:
-    vrs = model.vregions
+def _graph(model: SpatialModel, w: SearchWeights):
+    """Per V-region constants of the search (cached on the model for these weights)."""
+    cache = getattr(model, '_search_graph', None)
+    if cache is not None and cache[0] == w:
+        return cache[1]
     per_metre = {RegionType.F0: w.weight_0f, RegionType.F1: w.weight_1f,
                  RegionType.F2: w.weight_2f, RegionType.F3: w.weight_3f}
+    rate, orienting, is3f, is0f, links = [], [], [], [], []
+    for v in model.vregions:
+        rate.append(per_metre[v.type] + (w.narrow_weight if v.width < w.narrow_width else 0.0))
+        orienting.append(v.type in ORIENTING)
+        is3f.append(v.type is RegionType.F3)
+        is0f.append(v.type is RegionType.F0)
+    for v in model.vregions:
+        links.append([(nb, p.point, w.v_region_change
+                       + (w.region_change if model.vregions[nb].region != v.region else 0.0))
+                      for nb, p in v.neighbours.items()])
+    graph = (rate, orienting, is3f, is0f, links)
+    model._search_graph = (w, graph)
+    return graph
+
+
+def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, goal_node: int,
+            w: SearchWeights, allow_0f: bool) -> Optional[Conduit]:
+    rate, orienting, is3f, is0f, links = _graph(model, w)
     h_rate = min(w.weight_1f, w.weight_2f, w.weight_3f) * w.heuristic_weight
+    unoriented, end_rate = w.unoriented, w.end_not_3f
+    gx, gy = goal
+    dist, hypot = math.dist, math.hypot
 
     def traverse(lab: _Label, q: Point2) -> Tuple[float, float, bool]:
         """Cost of crossing ``lab.node`` from its entry to q; new tail and orientation."""
-        here = vrs[lab.node]
-        t = here.type
-        d = math.dist(lab.point, q)
-        cost = d * per_metre[t]
-        if here.width < w.narrow_width:
-            cost += w.narrow_weight * d
-        if not lab.oriented and t not in ORIENTING:
-            cost += w.unoriented * d
-        tail = 0.0 if t is RegionType.F3 else lab.tail + d
-        return lab.g + cost, tail, lab.oriented or t in ORIENTING
+        n = lab.node
+        d = dist(lab.point, q)
+        cost = d * rate[n]
+        if not lab.oriented and not orienting[n]:
+            cost += unoriented * d
+        tail = 0.0 if is3f[n] else lab.tail + d
+        return lab.g + cost, tail, lab.oriented or orienting[n]
 
     tie = itertools.count()
     heap: List[tuple] = []
     kept: Dict[int, List[_Label]] = {}
 
     def push(lab: _Label) -> None:
-        bucket = kept.setdefault(lab.node, [])
-        for old in bucket:
-            if (old.g <= lab.g + 1e-9 and old.tail <= lab.tail + 1e-9
-                    and (old.oriented or not lab.oriented)):
-                return
-        for old in bucket:
-            if (lab.g <= old.g and lab.tail <= old.tail and (lab.oriented or not old.oriented)):
-                old.dead = True
-        bucket[:] = [old for old in bucket if not old.dead]
-        bucket.append(lab)
-        f = lab.g + w.end_not_3f * lab.tail + h_rate * math.dist(lab.point, goal)
+        bucket = kept.get(lab.node)
+        if bucket is None:
+            kept[lab.node] = [lab]
+        else:
+            for old in bucket:
+                if (old.g <= lab.g + 1e-9 and old.tail <= lab.tail + 1e-9
+                        and (old.oriented or not lab.oriented)):
+                    return
+            for old in bucket:
+                if lab.g <= old.g and lab.tail <= old.tail and (lab.oriented
+                                                                or not old.oriented):
+                    old.dead = True
+            bucket[:] = [old for old in bucket if not old.dead]
+            bucket.append(lab)
+        px, py = lab.point
+        f = lab.g + end_rate * lab.tail + h_rate * hypot(px - gx, py - gy)
         heapq.heappush(heap, (f, next(tie), lab, False))
 
     push(_Label(start_node, start, 0.0, 0.0, False, None))
@@ -119,15 +144,12 @@ def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, g
             return None
         if lab.node == goal_node:
             g, tail, _ = traverse(lab, goal)
-            heapq.heappush(heap, (g + w.end_not_3f * tail, next(tie), lab, True))
-        here = vrs[lab.node]
-        for nb, portal in here.neighbours.items():
-            there = vrs[nb]
-            if there.type is RegionType.F0 and not allow_0f and nb != goal_node:
+            heapq.heappush(heap, (g + end_rate * tail, next(tie), lab, True))
+        for nb, point, enter in links[lab.node]:
+            if is0f[nb] and not allow_0f and nb != goal_node:
                 continue
-            g, tail, oriented = traverse(lab, portal.point)
-            g += w.v_region_change + (w.region_change if there.region != here.region else 0.0)
-            push(_Label(nb, portal.point, g, tail, oriented, lab))
+            g, tail, oriented = traverse(lab, point)
+            push(_Label(nb, point, g + enter, tail, oriented, lab))
     return None
 
 

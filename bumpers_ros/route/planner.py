@@ -6,12 +6,26 @@
 
 Refusals (:class:`RouteRefusal`) carry a ``kind`` the node reports on /bumpers/events:
 ``not_finite``, ``outside_map``, ``in_wall``, ``unreachable``.
+
+The ``bumpers/route/1`` payload (docs/route.md has every field)::
+
+    goal_id, frame_id 'map', map, radius R, d_max, start [x, y], goal [x, y], length,
+    crosses_0f, conduit [{v_region, region, type, wall}], path [[x, y]...],
+    segments [{index, type '0F'..'3F', feedback, zero_f, v_regions, regions,
+               wall {id, line, edges, geometry [[x, y], [x, y]], side left|right, distance},
+               width, min_width, length, min_length, max_length,
+               entry {x, y, yaw}, exit {x, y, yaw},
+               landmark {kind far_wall|corner|opening|region_change|goal, distance, bounds,
+                         side, n, wall, openings [...]},
+               openings {left: [...], right: [...]}, v_areas [...], path [[x, y]...]}]
 """
 
 from dataclasses import dataclass
 import math
 import time
 from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
 
 from bumpers_ros.route.centerline import route_through
 from bumpers_ros.route.conduit import Conduit, find_conduit
@@ -120,12 +134,45 @@ class RoutePlanner:
             raise RouteRefusal('in_wall', f'{what} ({x:g}, {y:g}) has no free space around it')
         return cell
 
-    def plan(self, start: Sequence[float], goal: Sequence[float]) -> Route:
-        """Plan the easiest route (section 2.5.1) from start to goal, or raise RouteRefusal."""
+    def relax_goal(self, goal: Sequence[float], tolerance: float) -> Tuple[float, float]:
+        """Move an obstructed goal to the nearest free point within ``tolerance`` (GetPlan)."""
+        m = self.model
+        x, y = float(goal[0]), float(goal[1])
+        r = m.raster
+        k = int(math.ceil(tolerance / r.res)) + 1
+        j, i = r.cell_of(x, y)
+        jc = min(max(int((y - r.y0) / r.res), 0), r.ny - 1)
+        ic = min(max(int((x - r.x0) / r.res), 0), r.nx - 1)
+        j0, j1 = max(0, jc - k), min(r.ny, jc + k + 1)
+        i0, i1 = max(0, ic - k), min(r.nx, ic + k + 1)
+        jj, ii = np.nonzero(m.safe[j0:j1, i0:i1])
+        if jj.size:
+            cx = r.x0 + (ii + i0 + 0.5) * r.res
+            cy = r.y0 + (jj + j0 + 0.5) * r.res
+            d = np.hypot(cx - x, cy - y)
+            best = int(np.argmin(d))
+            if d[best] <= tolerance:
+                return float(cx[best]), float(cy[best])
+        raise RouteRefusal('in_wall', f'goal ({x:g}, {y:g}) lies inside a wall or closer than '
+                           f'the robot radius {m.radius:.3f} m to one, and no free point lies '
+                           f'within the tolerance {tolerance:g} m')
+
+    def plan(self, start: Sequence[float], goal: Sequence[float],
+             tolerance: float = 0.0) -> Route:
+        """Plan the easiest route (section 2.5.1) from start to goal, or raise RouteRefusal.
+
+        ``tolerance`` (m): an obstructed goal may move this far to free space (as in GetPlan).
+        """
         t0 = time.perf_counter()
         m = self.model
         a = self.check_point('start', start)
-        b = self.check_point('goal', goal)
+        try:
+            b = self.check_point('goal', goal)
+        except RouteRefusal as exc:
+            if exc.kind != 'in_wall' or not tolerance > 0 or not math.isfinite(tolerance):
+                raise
+            goal = self.relax_goal(goal, tolerance)
+            b = self.check_point('goal', goal)
         s, g = (float(start[0]), float(start[1])), (float(goal[0]), float(goal[1]))
         if m.component[a] != m.component[b]:
             raise RouteRefusal('unreachable', f'goal ({g[0]:g}, {g[1]:g}) cannot be reached '

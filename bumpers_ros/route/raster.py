@@ -82,31 +82,39 @@ def _join_touching(runs):
     def key(p):
         return (round(p[0], 6), round(p[1], 6))
 
-    merged = True
-    while merged:
-        merged = False
-        ends = {}
-        for k, (_, _, a, b) in enumerate(runs):
-            ends.setdefault(key(a), []).append(k)
-            ends.setdefault(key(b), []).append(k)
-        for members in ends.values():
-            if len(members) < 2:
-                continue
-            for x in range(len(members)):
-                for y in range(x + 1, len(members)):
-                    i, j = members[x], members[y]
-                    if i == j:
-                        continue
-                    joined = _join(runs[i], runs[j])
-                    if joined is not None:
-                        runs = [r for k, r in enumerate(runs) if k not in (i, j)] + [joined]
-                        merged = True
-                        break
-                if merged:
+    live = {k: (k, r) for k, r in enumerate(runs)}       # id -> (first original index, run)
+    ends: dict = {}
+    for k, (_, _, a, b) in enumerate(runs):
+        ends.setdefault(key(a), set()).add(k)
+        ends.setdefault(key(b), set()).add(k)
+    todo = list(ends)
+    next_id = len(runs)
+    while todo:
+        point = todo.pop()
+        members = sorted(ends.get(point, ()))
+        joined = None
+        for x in range(len(members)):
+            for y in range(x + 1, len(members)):
+                i, j = members[x], members[y]
+                joined = _join(live[i][1], live[j][1])
+                if joined is not None:
                     break
-            if merged:
+            if joined is not None:
                 break
-    return runs
+        if joined is None:
+            continue
+        order = min(live[i][0], live[j][0])
+        for k in (i, j):
+            _, (_, _, a, b) = live.pop(k)
+            ends[key(a)].discard(k)
+            ends[key(b)].discard(k)
+        live[next_id] = (order, joined)
+        for p in (joined[2], joined[3]):
+            ends.setdefault(key(p), set()).add(next_id)
+            todo.append(key(p))
+        todo.append(point)
+        next_id += 1
+    return [r for _, r in sorted(live.values(), key=lambda item: item[0])]
 
 
 def _join(r1, r2):

@@ -16,13 +16,13 @@ import math
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
-from shapely.geometry import box
+import shapely
+from shapely.geometry import box, LineString
 from shapely.ops import unary_union
 
 from bumpers_ros.route.components import label_components, neighbour_pairs
 from bumpers_ros.route.raster import build_raster, Line, Raster, straight_lines
-from bumpers_ros.route.regions import (classify, line_ends, lines_in_range, Region,
-                                       RegionType, TypingRules)
+from bumpers_ros.route.regions import classify, line_ends, Region, RegionType, TypingRules
 from bumpers_ros.world.map import Map
 
 Point2 = Tuple[float, float]
@@ -258,10 +258,12 @@ def _describe_regions(r: Raster, lines: Sequence[Line], grid: np.ndarray, n: int
     cy = np.bincount(labels, weights=r.y0 + (jj + 0.5) * r.res, minlength=n)
     widths = _widths(grid, mask, n, r.res, d_max)
     regions = []
-    ends = line_ends(lines) if lines else None
+    px = r.x0 + (ii[rep] + 0.5) * r.res
+    py = r.y0 + (jj[rep] + 0.5) * r.res
+    near = _lines_near(lines, px, py, d_max)
     for k in range(n):
-        p = r.centre(int(jj[rep[k]]), int(ii[rep[k]]))
-        in_range = lines_in_range(lines, p, d_max, ends)
+        p = (float(px[k]), float(py[k]))
+        in_range = [lines[i] for i in near[k]]
         rtype = classify(in_range, p, d_max, rules)
         width = widths[k]
         if rtype is RegionType.F1:
@@ -271,6 +273,24 @@ def _describe_regions(r: Raster, lines: Sequence[Line], grid: np.ndarray, n: int
                               int(counts[k]), float(counts[k] * r.res * r.res), float(width),
                               (float(cx[k] / counts[k]), float(cy[k] / counts[k]))))
     return regions
+
+
+def _lines_near(lines: Sequence[Line], px: np.ndarray, py: np.ndarray, d_max: float
+                ) -> List[List[int]]:
+    """For each point, the indices of the lines closer than D_max (one bulk STRtree query)."""
+    out: List[List[int]] = [[] for _ in range(len(px))]
+    if not lines or len(px) == 0:
+        return out
+    tree = shapely.STRtree([LineString([ln.a, ln.b]) for ln in lines])
+    pi, li = tree.query(shapely.points(px, py), predicate='dwithin', distance=d_max)
+    a, b = line_ends(lines)
+    dx, dy = b[li, 0] - a[li, 0], b[li, 1] - a[li, 1]
+    qx, qy = px[pi] - a[li, 0], py[pi] - a[li, 1]
+    t = np.clip((qx * dx + qy * dy) / (dx * dx + dy * dy), 0.0, 1.0)
+    keep = np.hypot(qx - t * dx, qy - t * dy) < d_max      # the raster's strict test
+    for p_idx, l_idx in zip(pi[keep].tolist(), li[keep].tolist()):
+        out[p_idx].append(l_idx)
+    return out
 
 
 def _line_gap(a: Line, b: Line) -> float:

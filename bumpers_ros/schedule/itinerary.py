@@ -100,7 +100,7 @@ class Result:
         if not self.feasible:
             return f'{self.problem}: {self.reason}'
         rows = [('Origin', 'Destination', 'Speed', 'Task', 'Earliest', 'Latest', 'Safe',
-                 'Reasons')]
+                 'Reasons', 'Detail')]
         pending = None
         for s in self.steps:
             if s['kind'] == 'transition':
@@ -112,16 +112,18 @@ class Result:
             mark = '*' if s.get('at_risk') else ''
             rows.append((origin, dest, '' if speed == '' else f'{speed:g}', s['task'],
                          _fmt(s['lower']), _fmt(s['upper']), _fmt(s['safe']) + mark,
-                         ' '.join(s['reasons'])))
+                         ' '.join(s['reasons']), str(s.get('action') or s.get('player') or '')))
             pending = None
         widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
         lines = ['  '.join(v.ljust(w) for v, w in zip(r, widths)).rstrip() for r in rows]
         lines.insert(1, '  '.join('-' * w for w in widths))
         f = self.finish
-        lines.append(f'finish: {_fmt(f["lower"])} .. {_fmt(f["upper"])}; '
-                     f'{self.stats.get("prefixes_expanded")} prefixes expanded, '
+        line = f'finish: {_fmt(f["lower"])} .. {_fmt(f["upper"])}'
+        if 'prefixes_expanded' in self.stats:
+            line += (f'; {self.stats["prefixes_expanded"]} prefixes expanded, '
                      f'{self.stats.get("backtracks")} backtracks, '
                      f'cpu {self.stats.get("cpu_time", 0):.3f} s')
+        lines.append(line)
         if any(s.get('at_risk') for s in self.steps):
             lines.append('* the step could take long enough to violate a deadline')
         return '\n'.join(lines)

@@ -54,7 +54,7 @@ class Problem:
     source: str = '<problem>'
     options: Dict[str, Any] = field(default_factory=dict)
     description: str = ''
-    notes: Dict[str, Any] = field(default_factory=dict)
+    notes: Any = field(default_factory=dict)
 
     def sda(self) -> SDA:
         """Return a fresh SDA over the problem's tasks and constraints."""
@@ -126,7 +126,8 @@ class _Parser:
         conditionals: List[Conditional] = []
         for k, entry in enumerate(doc.get('tasks') or []):
             for before in self.names_list(entry.get('after', []), f'tasks[{k}].after'):
-                self.add_po(pos, PrerequisiteObject(before, entry['name']), f'tasks[{k}].after')
+                self.add_po(pos, self.po(f'tasks[{k}].after', before, entry['name']),
+                            f'tasks[{k}].after')
         for k, entry in enumerate(self.seq(doc.get('constraints', []), 'constraints')):
             self.constraint(entry, f'constraints[{k}]', pos, extra_pos, conditionals)
         for k, entry in enumerate(self.seq(doc.get('alternatives', []), 'alternatives')):
@@ -149,7 +150,7 @@ class _Parser:
         options = self.options(doc.get('options', {}))
         return Problem(name, doc['domain'], domain, tasks, extra_pos + list(pos.values()),
                        conditionals, t0, self.source, options,
-                       str(doc.get('description', '')), dict(doc.get('notes') or {}))
+                       str(doc.get('description', '')), doc.get('notes') or {})
 
     # --- pieces ---------------------------------------------------------------------------
 
@@ -233,18 +234,18 @@ class _Parser:
             if len(chain) < 2:
                 self.fail(f'{where}.precedes', 'needs at least two tasks')
             for a, b in zip(chain, chain[1:]):
-                self.add_po(pos, PrerequisiteObject(a, b), where)
+                self.add_po(pos, self.po(where, a, b), where)
         elif kind == 'may_start':
             b, a = self.task_name(entry['may_start'], where), self.task_name(
                 entry.get('after'), f'{where}.after')
             d = self.number(entry.get('delay'), f'{where}.delay')
-            self.add_po(pos, PrerequisiteObject(a, b, delay=d, origin='may-start'), where)
+            self.add_po(pos, self.po(where, a, b, delay=d, origin='may-start'), where)
         elif kind == 'deadline':
             b, a = self.task_name(entry['deadline'], where), self.task_name(
                 entry.get('after'), f'{where}.after')
             d = self.number(entry.get('within'), f'{where}.within')
-            self.add_po(pos, PrerequisiteObject(a, b, delay=-INF, deadline=d,
-                                                origin='deadline'), where)
+            self.add_po(pos, self.po(where, a, b, delay=-INF, deadline=d,
+                                     origin='deadline'), where)
         elif kind == 'bounded':
             pair = self.names_list(entry['bounded'], f'{where}.bounded')
             if len(pair) != 2:
@@ -253,8 +254,8 @@ class _Parser:
             w = self.number(entry.get('within', INF), f'{where}.within', allow_inf=True)
             if w < d:
                 self.fail(where, f'within {w:g} is shorter than delay {d:g}')
-            self.add_po(pos, PrerequisiteObject(pair[0], pair[1], delay=d, deadline=w,
-                                                origin='may-start'), where)
+            self.add_po(pos, self.po(where, pair[0], pair[1], delay=d, deadline=w,
+                                     origin='may-start'), where)
         elif kind == 'disjunctive':
             group = self.names_list(entry['disjunctive'], f'{where}.disjunctive')
             gap = self.number(entry.get('gap', 0.0), f'{where}.gap')
@@ -262,8 +263,8 @@ class _Parser:
                 for b in group:
                     if a != b:
                         k = len(extra)
-                        extra.append(PrerequisiteObject(a, b, delay=gap, active=False,
-                                                        origin='disjunctive'))
+                        extra.append(self.po(where, a, b, delay=gap, active=False,
+                                             origin='disjunctive'))
                         conditionals.append(Conditional(a, activate=(k,),
                                                         origin='disjunctive'))
         elif kind == 'conjunctive':
@@ -273,8 +274,8 @@ class _Parser:
                 for b in group:
                     if a != b:
                         k = len(extra)
-                        extra.append(PrerequisiteObject(a, b, delay=-INF, deadline=within,
-                                                        active=False, origin='conjunctive'))
+                        extra.append(self.po(where, a, b, delay=-INF, deadline=within,
+                                             active=False, origin='conjunctive'))
                         conditionals.append(Conditional(a, activate=(k,), unless=(b,),
                                                         origin='conjunctive'))
         else:
@@ -358,6 +359,12 @@ class _Parser:
 
     # --- helpers --------------------------------------------------------------------------
 
+    def po(self, where, *args, **kwargs) -> PrerequisiteObject:
+        try:
+            return PrerequisiteObject(*args, **kwargs)
+        except ValueError as exc:
+            self.fail(where, str(exc))
+
     def add_po(self, pos, po: PrerequisiteObject, where):
         for n in (po.prerequisite, po.dependent):
             self.task_name(n, where)
@@ -370,10 +377,10 @@ class _Parser:
                 self.fail(where, f'{key[0]} -> {key[1]}: delay {delay:g} exceeds deadline '
                                  f'{deadline:g}')
             origin = old.origin if po.origin == 'precedes' else po.origin
-            po = PrerequisiteObject(key[0], key[1], delay, deadline, origin=origin)
+            po = self.po(where, key[0], key[1], delay, deadline, origin=origin)
         elif po.delay == -INF:
-            po = PrerequisiteObject(key[0], key[1], 0.0, po.deadline, po.active,
-                                    origin=po.origin)
+            po = self.po(where, key[0], key[1], 0.0, po.deadline, po.active,
+                         origin=po.origin)
         try:
             pos[key] = po
         except ValueError as exc:

@@ -131,7 +131,8 @@ class Searcher:
         self.sampled = 0.0
         self.fast = (not sda.pos and not any(sda.conditionals)
                      and all(len(t.window.windows) == 1 for t in self.tasks)
-                     and hasattr(domain, 'vector_delays'))
+                     and hasattr(domain, 'vector_delays')
+                     and not domain.initial_world.restrictions)
         if self.fast:
             import numpy
             self.np = numpy
@@ -619,6 +620,13 @@ class Searcher:
         for line in self.sda.describe(prefix.sda):
             self._say(line)
         self._say('End status SDA')
+        steps = prefix.steps()
+        if steps:
+            self._say('    The schedule so far is:')
+            for r in steps:
+                plan = r.transition.plan or 'no transition'
+                self._say(f'         Move robot ({plan}) Reasons: ({" ".join(r.reasons)}) '
+                          f'{self.tasks[r.task].name} {r.end:g}')
         self._say(f'The environment at time {prefix.now:g}: '
                   f'{self.domain.describe_world(prefix.world)}')
 

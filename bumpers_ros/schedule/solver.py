@@ -1,5 +1,6 @@
 """``solve(problem)``: reduction check, propagation, search, improvement, itinerary."""
 
+import dataclasses
 import math
 import time as _time
 from typing import Callable, List, Optional
@@ -38,7 +39,7 @@ def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
     if search_opts.strategy not in ('depth', 'best'):
         raise TypeError(f"solve: strategy must be 'depth' or 'best', got "
                         f'{search_opts.strategy!r}')
-    tasks, pos = problem.tasks, list(problem.pos)
+    tasks, pos = [dataclasses.replace(t) for t in problem.tasks], list(problem.pos)
     extra_stats = {}
     sda = SDA(tasks, pos, problem.conditionals)
     try:

@@ -22,7 +22,13 @@ def lateral_drift_bound(model: RobotModel, speed: float) -> float:
 
     Below SLOW the SLOW bound holds, above FAST the FAST bound.
     """
-    return float(np.interp(abs(speed), model.speeds, model.drift_bounds))
+    v, xs, ys = abs(speed), model.speeds, model.drift_bounds
+    if v <= xs[0]:
+        return ys[0]
+    for i in range(1, len(xs)):
+        if v <= xs[i]:
+            return ys[i - 1] + (ys[i] - ys[i - 1]) * (v - xs[i - 1]) / (xs[i] - xs[i - 1])
+    return ys[-1]
 
 
 def _ramp(v0: float, goal: float, rate: float, dt: float):
@@ -55,7 +61,8 @@ class Drive:
         if speed == 0.0:
             if self.powered:
                 spread = self.model.coast_spread
-                self.coast_factor = max(0.2, 1.0 + spread * rng.standard_normal()) if spread else 1.0
+                draw = spread * rng.standard_normal() if spread else 0.0
+                self.coast_factor = max(0.2, 1.0 + draw)
             self.powered, self.target = False, 0.0
         else:
             self.powered, self.target = True, float(speed)
@@ -85,14 +92,16 @@ class Slip:
 
     @classmethod
     def draw(cls, model: RobotModel, rng: np.random.Generator) -> 'Slip':
-        """This run's slip bias."""
+        """Draw this run's slip bias."""
         return cls(model.slip_bias_sd * rng.standard_normal(), model.slip_noise_sd)
 
     def encoder_increment(self, ds: float, rng: np.random.Generator) -> float:
-        """What the shaft encoder counts for ``ds`` metres of powered travel."""
+        """Return what the shaft encoder counts for ``ds`` metres of powered travel."""
         if ds == 0.0:
             return 0.0
-        noise = self.noise_sd * math.sqrt(abs(ds)) * rng.standard_normal() if self.noise_sd else 0.0
+        noise = 0.0
+        if self.noise_sd:
+            noise = self.noise_sd * math.sqrt(abs(ds)) * rng.standard_normal()
         return ds * (1.0 + self.bias) + noise
 
 
@@ -203,7 +212,7 @@ class Drift:
 
     @classmethod
     def draw(cls, model: RobotModel, rng: np.random.Generator) -> 'Drift':
-        """This run's drift trend."""
+        """Draw this run's drift trend."""
         return cls(model, bias=model.drift_bias_sd * rng.standard_normal())
 
     def update(self, ds: float, speed_class: float, rng: np.random.Generator) -> float:
@@ -214,7 +223,8 @@ class Drift:
         m = self.model
         if m.drift_walk_sd:
             decay = math.exp(-ds / m.drift_correlation_length)
-            sd = m.drift_walk_sd * math.sqrt(0.5 * m.drift_correlation_length * (1 - decay * decay))
+            length = m.drift_correlation_length
+            sd = m.drift_walk_sd * math.sqrt(0.5 * length * (1 - decay * decay))
             self.z = self.z * decay + sd * rng.standard_normal()
         goal = math.asin(lateral_drift_bound(m, speed_class) * math.tanh(self.bias + self.z))
         new = self.psi + (goal - self.psi) * min(1.0, ds / m.drift_settle_length)
@@ -280,7 +290,7 @@ class Head:
 
 
 def sonar_reading(distance: float, model: RobotModel, rng: np.random.Generator) -> float:
-    """A range reading of a true echo distance: sd epsilon = max(absolute, relative * range)."""
+    """Read a true echo distance with error sd epsilon = max(absolute, relative * range)."""
     sd = max(model.accuracy_absolute, model.accuracy_relative * distance)
     reading = distance + sd * rng.standard_normal()
     return min(max(reading, model.sonar_min_range), model.d_max)

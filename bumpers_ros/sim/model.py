@@ -69,7 +69,7 @@ class RobotModel:
         return self.steer_max_steps * self.steer_step
 
     def surface(self, name: str) -> Surface:
-        """The surface called ``name`` (an unknown name was refused when the world was built)."""
+        """Look a floor surface up by name (unknown names were refused when building the world)."""
         return self.surfaces[name]
 
 

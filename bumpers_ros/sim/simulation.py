@@ -15,7 +15,7 @@ import numpy as np
 from bumpers_ros.sim.errors import Drift, Drive, Head, Slip, sonar_reading, SteeringStepper
 from bumpers_ros.sim.model import robot_model, RobotModel
 from bumpers_ros.sim.tricycle import advance, TricyclePose, wrap
-from bumpers_ros.sim.world import PyBulletWorld
+from bumpers_ros.sim.world import FloorSurfaces, PyBulletWorld
 from bumpers_ros.world.map import Map, MapError, Pose2D
 from bumpers_ros.world.robot import RobotConfig
 
@@ -93,7 +93,8 @@ def true_amounts(nominal: Map, given: Mapping[str, float],
     for name in given:
         if name not in known:
             raise MapError(nominal.source, f'uncertain_amounts {name}',
-                           f'no such uncertain group (known: {", ".join(sorted(known)) or "none"})')
+                           'no such uncertain group (known: '
+                           f'{", ".join(sorted(known)) or "none"})')
     amounts = {}
     for g in nominal.uncertain:
         lo, hi = g.range
@@ -133,6 +134,7 @@ class Simulation:
         self.head = Head(self.model)
         self.sonar_rate = float(sonar_rate)
         self.physics = PyBulletWorld(self.world, self.model, gui=gui)
+        self.floor = FloorSurfaces(self.world)
         self._tick = 0
         self.encoder = 0.0
         self.travel = 0.0
@@ -143,7 +145,7 @@ class Simulation:
         self._next_periodic = 0.0
         self._pending: List[Tuple[float, SonarReading]] = []
         self._steps = 0
-        self._surface = self.world.surface_at(self.pose.x, self.pose.y)
+        self._surface = self.floor.at(self.pose.x, self.pose.y)
         self.stats = {'pings': 0, 'collisions': 0}
         if not self.place(self.start):
             self.close()
@@ -152,7 +154,7 @@ class Simulation:
 
     @property
     def time(self) -> float:
-        """Sim time (s): a whole number of steps since the start."""
+        """Sim time in seconds: a whole number of steps since the start."""
         return self._tick * self.dt
 
     # --- commands -------------------------------------------------------------------------
@@ -174,11 +176,11 @@ class Simulation:
             self.head.command(float(head), float(head_speed), self.rng)
 
     def ping(self) -> None:
-        """Ask for one ping (``(measure-distance)``); pings queue while one is in flight."""
+        """Request one ping, the ``(measure-distance)``; pings queue while one is in flight."""
         self._queued = min(self._queued + 1, MAX_QUEUED_PINGS)
 
     def place(self, pose: Pose2D) -> bool:
-        """Put the robot at a pose (stopped); False, and nothing moves, if it would touch a wall."""
+        """Place the robot (stopped); False, and nothing moves, if it would touch a wall."""
         old = self.pose
         self.physics.place_robot(pose[0], pose[1], pose[2])
         if self.physics.contacts():
@@ -187,7 +189,7 @@ class Simulation:
         self.pose = TricyclePose(float(pose[0]), float(pose[1]), wrap(float(pose[2])))
         self.drive.stop()
         self.yaw_rate = 0.0
-        self._surface = self.world.surface_at(self.pose.x, self.pose.y)
+        self._surface = self.floor.at(self.pose.x, self.pose.y)
         return True
 
     def reset(self) -> None:
@@ -240,7 +242,7 @@ class Simulation:
                 self.travel += ds
                 self._steps += 1
                 if self._steps % 5 == 0 or not self.drive.speed:
-                    self._surface = self.world.surface_at(new.x, new.y)
+                    self._surface = self.floor.at(new.x, new.y)
         else:
             self.yaw_rate = 0.0
         self._tick += 1
@@ -271,7 +273,7 @@ class Simulation:
         reach = m.sonar_offset + m.d_max * math.cos(m.sonar_half_angle)
         fx = self.pose.x + reach * math.cos(direction)
         fy = self.pose.y + reach * math.sin(direction)
-        surface = m.surfaces.get(self.world.surface_at(fx, fy))
+        surface = m.surfaces.get(self.floor.at(fx, fy))
         if surface and rng.random() < surface.floor_echo_probability:
             sd = max(m.accuracy_absolute, m.accuracy_relative * m.d_max)
             reading = max(m.d_max - abs(sd * rng.standard_normal()), m.sonar_min_range)
@@ -281,12 +283,12 @@ class Simulation:
 
     # --- what the robot and the world say -------------------------------------------------
     def counters(self) -> Counters:
-        """The robot's own counters."""
+        """Return the robot's own counters."""
         return Counters(self.time, self.encoder, self.steering.counter_angle, self.head.counter,
                         self.drive.target if self.drive.powered else 0.0)
 
     def truth(self) -> Truth:
-        """The real state."""
+        """Return the real state."""
         p = self.pose
         return Truth(self.time, Pose2D(p.x, p.y, p.theta), self.drive.speed, self.yaw_rate,
                      self.steering.true_angle, self.head.true_angle, self._surface, self.travel)

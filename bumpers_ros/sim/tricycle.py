@@ -38,7 +38,7 @@ def advance(pose: TricyclePose, ds: float, alpha: float, wheelbase: float) -> Tr
 
 
 def wrap(angle: float) -> float:
-    """An angle in (-pi, pi]."""
+    """Wrap an angle into (-pi, pi]."""
     a = math.fmod(angle + math.pi, 2 * math.pi)
     if a <= 0:
         a += 2 * math.pi

@@ -8,10 +8,12 @@ not see (collision groups); contact queries only look at walls near the robot.
 
 from dataclasses import dataclass
 import math
+import os
 from typing import List, Optional, Tuple
 
 import numpy as np
 import pybullet
+import shapely
 
 from bumpers_ros.sim.model import RobotModel
 from bumpers_ros.world.map import Edge, Map
@@ -40,6 +42,24 @@ class Echo:
     rays_hit: int
 
 
+class FloorSurfaces:
+    """Fast floor-surface lookup with the semantics of ``Map.surface_at`` (last patch wins)."""
+
+    def __init__(self, world: Map):
+        self.default = world.default_surface
+        self.names = [f.surface for f in world.floors]
+        self.geoms = np.array([f.geometry for f in world.floors], dtype=object)
+        if len(self.geoms):
+            shapely.prepare(self.geoms)
+
+    def at(self, x: float, y: float) -> str:
+        """Return the surface under a point."""
+        if not self.names:
+            return self.default
+        hits = np.flatnonzero(shapely.intersects_xy(self.geoms, x, y))
+        return self.names[hits[-1]] if len(hits) else self.default
+
+
 def _signed_area(points) -> float:
     return 0.5 * sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(points, points[1:] + points[:1]))
 
@@ -49,6 +69,8 @@ class PyBulletWorld:
 
     def __init__(self, world: Map, model: RobotModel, gui: bool = False):
         self.model = model
+        if gui and not os.environ.get('DISPLAY'):
+            raise RuntimeError('gui: no display to open the PyBullet GUI on (DISPLAY is unset)')
         self.client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
         if self.client < 0:
             raise RuntimeError('cannot start PyBullet' + (' GUI (no display?)' if gui else ''))

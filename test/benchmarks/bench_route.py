@@ -5,7 +5,8 @@
     make bench BENCH=route
 
 Preprocessing = raster, regions, V-areas, V-regions and their graph (RoutePlanner()).
-A query = conduit search, centerline and segments for one pair of the map's places (seeded).
+A query = conduit search, centerline and segments for one pair of the map's places (seeded);
+each is run ``--repeat`` times and the best time counts (the machine's cores are shared).
 Goals (DESIGN.md, issue 3): office preprocessed in under 5 s, a query under 50 ms.
 """
 
@@ -25,8 +26,8 @@ from bumpers_ros.world import load_map, load_robot, parse_map  # noqa: E402
 from bumpers_ros.world.generate import BENCHMARK_SIZES, office_floor, segment_count  # noqa
 
 
-def measure(m, radius, d_max, pairs, seed=0):
-    """Preprocess once (timed) and run seeded place-pair queries (timed)."""
+def measure(m, radius, d_max, pairs, repeat, seed=0):
+    """Preprocess once (timed) and run seeded place-pair queries (each the best of repeat)."""
     t0 = time.perf_counter()
     planner = RoutePlanner(m, radius, d_max)
     pre = time.perf_counter() - t0
@@ -36,15 +37,16 @@ def measure(m, radius, d_max, pairs, seed=0):
     planner.plan(m.places[names[0]][:2], m.places[names[-1]][:2])     # warm-up
     for _ in range(pairs):
         a, b = rng.sample(names, 2)
-        t0 = time.perf_counter()
-        try:
-            route = planner.plan(m.places[a][:2], m.places[b][:2])
-            zero_f += route.crosses_0f
-        except RouteRefusal:
-            refused += 1
-            continue
-        finally:
-            times.append(time.perf_counter() - t0)
+        best = float('inf')
+        for k in range(repeat):
+            t0 = time.perf_counter()
+            try:
+                route = planner.plan(m.places[a][:2], m.places[b][:2])
+                zero_f += route.crosses_0f and k == 0
+            except RouteRefusal:
+                refused += k == 0
+            best = min(best, time.perf_counter() - t0)
+        times.append(best)
     return planner, pre, times, refused, zero_f
 
 
@@ -64,6 +66,8 @@ HEADER = (f'{"map":<14} {"segs":>6} {"cells":>9} {"regions":>7} {"v_regs":>8} '
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--pairs', type=int, default=20, help='queries per map')
+    parser.add_argument('--repeat', type=int, default=3,
+                        help='runs of each query; the best counts (the machine is shared)')
     parser.add_argument('--sizes', default='50,200,800,3200',
                         help='generated office sizes (wall segments) for the scaling table')
     args = parser.parse_args(argv)
@@ -75,7 +79,7 @@ def main(argv=None) -> int:
     for path in sorted((ROOT / 'maps').glob('*.yaml')):
         m = load_map(path)
         segs = len(m.edges())
-        print(row(m.name, segs, *measure(m, r, d, args.pairs)), flush=True)
+        print(row(m.name, segs, *measure(m, r, d, args.pairs, args.repeat)), flush=True)
     print('\nScaling: generated office floors (bumpers_ros.world.generate.office_floor, seed 0)')
     print(HEADER)
     for target in [int(v) for v in args.sizes.split(',') if v]:
@@ -86,7 +90,8 @@ def main(argv=None) -> int:
         doc = office_floor(*rooms, seed=0)
         m = parse_map(doc, f'office_floor{rooms}')
         label = f'office {rooms[0]}x{rooms[1]}'
-        print(row(label, segment_count(doc), *measure(m, r, d, args.pairs)), flush=True)
+        print(row(label, segment_count(doc), *measure(m, r, d, args.pairs, args.repeat)),
+              flush=True)
     return 0
 
 

@@ -148,6 +148,6 @@ def state(task: Mapping, domain: BaseballDomain, fail) -> Play:
     if action == 'field':
         return Play('field')
     base = task.get('base')
-    if base not in domain.bases:
+    if not isinstance(base, str) or base not in domain.bases:
         fail('base', f'unknown base {base!r} (known: {", ".join(domain.bases)})')
     return Play(action, base, tuple(domain.bases[base]))

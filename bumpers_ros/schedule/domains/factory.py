@@ -146,7 +146,7 @@ def build(doc: Mapping, start: Mapping, fail) -> FactoryDomain:
     """Return the domain from a problem document."""
     table = travel_table(doc, fail, direct=True)
     place = start.get('place')
-    if place not in table.index:
+    if not isinstance(place, str) or place not in table.index:
         fail('start.place', f'unknown place {place!r}')
     hands = doc.get('hands', ['hand1', 'hand2'])
     if not isinstance(hands, list) or not hands or not all(isinstance(h, str) for h in hands):

@@ -79,6 +79,13 @@ class PlaceVisit(StateObject):
         d = domain.table.distance(here, self.place)
         t = d / domain.speed
         plan = '' if here == self.place else f'move from {here} to {self.place}'
+        if world.restrictions and here != self.place:
+            wait = world.filter_wait('place', self.place, time)   # section 3.2.2
+            if wait is None:
+                return None
+            if wait > 0:
+                t += wait
+                plan += f' (waits {wait:g} for a restriction)'
         return Transition(t, t, plan, {'from': here, 'to': self.place, 'distance': d})
 
     def optimistic(self, world: World, domain) -> float:
@@ -136,7 +143,7 @@ def build(doc: Mapping, start: Mapping, fail) -> PlacesDomain:
             or not math.isfinite(speed):
         fail('speed', f'must be a positive number, got {speed!r}')
     place = start.get('place')
-    if place not in table.index:
+    if not isinstance(place, str) or place not in table.index:
         fail('start.place', f'unknown place {place!r}')
     return PlacesDomain(table, place, float(speed))
 
@@ -155,7 +162,11 @@ def travel_table(doc: Mapping, fail, key_coords='coordinates', key_dist='distanc
             if (not isinstance(xy, (list, tuple)) or len(xy) != 2
                     or not all(_number(v) for v in xy)):
                 fail(f'{key_coords}.{name}', f'must be [x, y] numbers, got {xy!r}')
-        return TravelTable.from_coordinates(coords)
+        with np.errstate(over='ignore', invalid='ignore'):
+            result = TravelTable.from_coordinates(coords)
+        if not np.isfinite(result.matrix).all():
+            fail(key_coords, 'coordinates too large: distances overflow')
+        return result
     table = doc[key_dist]
     if not isinstance(table, Mapping) or not table:
         fail(key_dist, 'must be a mapping of place: {place: distance}')
@@ -175,7 +186,7 @@ def travel_table(doc: Mapping, fail, key_coords='coordinates', key_dist='distanc
 def state(task: Mapping, domain: PlacesDomain, fail) -> PlaceVisit:
     """Return the state object of one task: a visit to ``place`` (default: the task's name)."""
     place = task.get('place', task.get('name'))
-    if place not in domain.table.index:
+    if not isinstance(place, str) or place not in domain.table.index:
         fail('place', f'unknown place {place!r}')
     return PlaceVisit(place)
 

@@ -104,13 +104,13 @@ def build(doc: Mapping, start: Mapping, fail) -> VehiclesDomain:
             fail(key, f'must be a positive number, got {v!r}')
         return float(v)
     place = start.get('place')
-    if place not in table.index:
+    if not isinstance(place, str) or place not in table.index:
         fail('start.place', f'unknown place {place!r}')
     held = start.get('possessions', [])
     if not isinstance(held, list) or not all(isinstance(h, str) for h in held):
         fail('start.possessions', 'must be a list of names')
     loads = doc.get('loads', [])
-    if not isinstance(loads, list):
+    if not isinstance(loads, list) or not all(isinstance(x, str) for x in loads):
         fail('loads', 'must be a list of names')
     slowdown = doc.get('load_slowdown', 0.0)
     if isinstance(slowdown, bool) or not isinstance(slowdown, (int, float)) or slowdown < 0:
@@ -127,7 +127,7 @@ def build(doc: Mapping, start: Mapping, fail) -> VehiclesDomain:
 def state(task: Mapping, domain: VehiclesDomain, fail) -> Errand:
     """Return an errand: place, possessions it gets and gives."""
     place = task.get('place')
-    if place not in domain.table.index:
+    if not isinstance(place, str) or place not in domain.table.index:
         fail('place', f'unknown place {place!r}')
     lists = {}
     for key in ('gets', 'gives'):
