@@ -14,11 +14,13 @@ search:                     # conduit search over V-regions, the five rules of s
   weight_0f: 20.0           # rule 4: per metre in a 0F region (only used when nothing else works)
   unoriented: 2.0           # rule 1: extra per metre travelled before any 2F/3F region
   region_change: 1.0        # rule 2: per region entered (fewest regions)
-  v_region_change: 0.25     # per V-region entered (favours staying in one V-area)
+  v_region_change: 0.25     # per V-region entered
+  wall_change: 2.0          # per change of V-area (the wall the robot keeps track of)
   end_not_3f: 0.5           # rule 5: per metre between the last 3F region and the goal
   narrow_width: 0.5         # m: a V-region narrower than this is hard to stay in (drift) ...
   narrow_weight: 3.0        # ... and costs this much extra per metre
-  heuristic_weight: 2.0     # weighted A*: straight-line distance x cheapest rate x this
+  heuristic_weight: 1.0     # A* heuristic: straight-line distance x cheapest rate x this
+                            # (1: exact; more: faster, weighted A*, routes may cost more)
   max_expansions: 200000    # search labels popped before giving up
 route:
   min_run: 0.3              # m: shorter type/V-area runs merge into their neighbour

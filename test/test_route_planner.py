@@ -64,6 +64,8 @@ def test_second_left_follows_the_hallway_to_the_second_left_opening():
     first = walls[0]
     assert route.segments.index(first) <= 1              # only the 3F start corner before it
     assert first.wall.wall_id == 'hall_south' and first.side == 'right'
+    # down the middle of the south V-area (R .. the hallway's centre line at 1.5 m)
+    assert first.wall_distance == pytest.approx((R + 1.5) / 2, abs=0.15)
     lm = first.landmark
     assert lm['kind'] == 'opening' and lm['side'] == 'left' and lm['n'] == 2
     one, two = lm['openings']
@@ -91,7 +93,10 @@ def test_gymnasium_goes_round_within_d_max_of_a_wall():
     assert not route.crosses_0f
     assert fraction_within(pl.map, route.points, D) >= 0.95
     assert fraction_within(pl.map, [a, b], D) < 0.8          # the straight line crosses 0F
-    assert any(s.type is RegionType.F2 and s.wall.wall_id == 'south' for s in route.segments)
+    band = [s for s in route.segments if s.type is RegionType.F2 and s.wall.wall_id == 'south']
+    assert band
+    # it runs down the middle of the 2F band (R..D_max off the wall), not along the 0F edge
+    assert band[0].wall_distance == pytest.approx((R + D) / 2, abs=0.25)
 
 
 def test_office_routes_are_collision_free_and_avoid_0f():

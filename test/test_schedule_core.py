@@ -65,8 +65,8 @@ def test_scheduler_variable_strategies():
         var = SchedulerVariable('?drive-speed', values, default=1.0, strategy=strategy)
         return var.choose(delay_of, target)[0]
     assert pick('highest+wait') == 1.0
-    assert pick('lowest+wait') == 1.0             # 0 cannot move: falls back to the default
-    assert pick('lowest+wait', 'highest+wait') == 1.0
+    assert pick('lowest+wait') == 0.2             # 0 cannot move: the lowest usable value
+    assert pick('lowest+wait', 'highest+wait') == 0.2
     assert pick('default') == 1.0
     assert pick('match-first') == 0.4              # 10 s: not later than the others
     assert pick('match-last') == 0.4               # 10 s: as close to, not before, 10

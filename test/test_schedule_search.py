@@ -102,3 +102,82 @@ def test_best_first_strategy_also_solves():
     _check_tour(doc, result)
     with pytest.raises(TypeError, match='strategy'):
         solve(parse_problem(strip_meta(doc)), strategy='random')
+
+
+def test_critic_board_follows_table_4_1_and_decays():
+    """Section 4.7.3: each dead end shifts the weights by its column of Table 4.1.
+
+    Unreinforced, they decay back to Table 6.2's initial values (1 step every 2 iterations).
+    """
+    from bumpers_ros.schedule.critics import CriticBoard
+    from bumpers_ros.schedule.rating import Weights
+    board = CriticBoard()
+    start = Weights().as_dict()
+    assert board.fire('deadline', 'absolute')
+    w = board.weights().as_dict()
+    for name in ('task_weight', 'approaching_deadline', 'rtt'):
+        assert w[name] > start[name]
+    assert w['domain'] == start['domain']
+    assert board.fire('deadline', 'relative')          # cancels task weight and RTT
+    w = board.weights().as_dict()
+    assert w['task_weight'] == start['task_weight'] and w['waste_time'] < start['waste_time']
+    assert w['approaching_deadline'] > start['approaching_deadline']
+    assert board.fire('resource', 'resource')
+    assert board.weights().domain > start['domain']
+    assert not board.fire('potential-deadline')         # prunes, does not re-score
+    for _ in range(20):
+        board.tick()
+    assert board.weights().as_dict() == start
+    assert board.fired['deadline'] == 2 and board.fired['potential-deadline'] == 1
+
+
+def _line(tasks, constraints=(), restrictions=()):
+    return {'domain': 'places', 'name': 'line', 'start': {'place': 'p0', 'time': 0},
+            'coordinates': {f'p{k}': [k, 0] for k in range(6)}, 'tasks': tasks,
+            'constraints': list(constraints), 'restrictions': list(restrictions)}
+
+
+def test_resource_dead_end_fires_the_resource_critic_and_backtracks():
+    """No legal transition into any ready task (3.2.2 restriction): resource critic."""
+    doc = _line([{'name': 'a', 'place': 'p1'}, {'name': 'b', 'place': 'p3'},
+                 {'name': 'c', 'place': 'p2'}],
+                [{'precedes': ['b', 'c']}],
+                [{'name': 'closed', 'property': 'place', 'filter': {'not_in': ['p3']},
+                  'trigger': {'if_scheduled': 'a'}, 'release': {'task': 'c'}}])
+    result = solve(parse_problem(doc), optimize=False)
+    assert result.feasible
+    order = [s['task'] for s in result.task_steps()]
+    assert order.index('b') < order.index('a')        # p3 first, before it closes
+    assert result.stats['critics_fired']['resource'] >= 1
+    assert result.stats['backtracks'] >= 1
+
+
+def test_front_bushiness_backup_and_thinning_show_in_the_stats():
+    """Section 4.2.1/4.2.2: the front spills to the backup queue, which is drawn on.
+
+    A tiny backup queue drops prefixes; thinning drops ready tasks.
+    """
+    from bumpers_ros.schedule import load_problem
+    result = solve(load_problem('vehicle_errands'))
+    s = result.stats
+    assert (s['front_size'], s['bushiness'], s['backup_size']) == (5, 3, 40)
+    assert s['front_overflow'] > 0 and s['backup_used'] > 0
+    narrow = solve(load_problem('vehicle_errands'), front=1, bushiness=1, backup=2)
+    assert narrow.stats['dropped'] > 0                  # the bounded backup queue overflows
+    wide = solve(parse_problem(strip_meta(random_workstations(40, 2))), improve=False)
+    assert wide.stats['thinned'] > 40                   # 40 ready, about 6 kept each step
+    factors = {'task_weight', 'approaching_deadline', 'rtt', 'domain', 'zero_state_delay',
+               'waste_time'}
+    assert set(wide.stats['final_weights']) >= factors
+
+
+def test_reasons_vocabulary_of_appendix_a():
+    """The itinerary's reasons: lowest-rtt, best-dd, closest-dl, min-state-change, ..."""
+    from bumpers_ros.schedule import load_problem
+    from bumpers_ros.schedule.itinerary import REASONS
+    result = solve(load_problem('vehicle_errands'))
+    seen = {r for s in result.task_steps() for r in s['reasons']}
+    assert {'lowest-rtt', 'best-dd', 'closest-dl', 'min-state-change', 'only-choice'} <= seen
+    assert seen <= set(REASONS)
+    first = result.task_steps()[0]
+    assert 'closest-dl' in first['reasons']

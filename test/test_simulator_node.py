@@ -29,8 +29,9 @@ def kinds(events):
 
 
 def test_simulator_node_interface(nodes, ros):
-    proc = nodes.start('simulator', map='second_left.yaml', seed=3, real_time_factor=20.0,
-                       uncertain_amounts='second_corridor=0.5')
+    # an integer real_time_factor is accepted; use_sim_time must not stall the sim's own clock
+    proc = nodes.start('simulator', map='second_left.yaml', seed=3, real_time_factor=20,
+                       uncertain_amounts='second_corridor=0.5', use_sim_time=True)
     truth = ros.collect(Odometry, '/sim/ground_truth')
     joints = ros.collect(JointState, '/robot/joint_states')
     clock = ros.collect(Clock, '/clock')

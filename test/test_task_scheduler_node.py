@@ -74,4 +74,14 @@ def test_plans_in_schedule_out_and_unknown_domain_is_an_event(nodes, ros):
     doc = [d for d in _payloads(schedules) if d.get('goal_id') == 'g8'][0]
     assert doc['schema'] == 'bumpers/schedule/1' and doc['feasible'] is True
     assert doc['finish']['lower'] == pytest.approx(5.0)
+    # A robot-like plan: resources with a shared ?drive-speed scheduler variable (Figure 3.3)
+    import yaml
+    hero = yaml.safe_load((PROBLEMS / 'hero_drive_speed.yaml').read_text())
+    plans.publish(String(data=json.dumps({'schema': 'bumpers/plans/1', 'goal_id': 'g9',
+                                          'problem': hero})))
+    assert ros.wait_for(lambda: any(d.get('goal_id') == 'g9'
+                                    for d in _payloads(schedules)), 20.0)
+    doc = [d for d in _payloads(schedules) if d.get('goal_id') == 'g9'][0]
+    speeds = [s.get('?drive-speed') for s in doc['steps'] if s['kind'] == 'transition']
+    assert speeds == [1.0, 0.4, 1.0, 0.2, 1.0]
     assert proc.poll() is None

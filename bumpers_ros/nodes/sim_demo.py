@@ -19,6 +19,7 @@ import time
 from typing import Callable, List, Optional
 
 FAST, MEDIUM, SLOW = 0.3048, 0.12192, 0.06096
+INTERRUPTED = False     # set by SIGINT / SIGTERM
 
 
 def parse_args(argv):
@@ -126,6 +127,8 @@ class Driver:
 
     def wait(self, predicate: Callable[[], bool], what: str) -> None:
         while not predicate():
+            if INTERRUPTED:
+                raise KeyboardInterrupt
             if self.proc.poll() is not None:
                 raise DemoFailed(f'the simulator exited (code {self.proc.returncode}) while '
                                  f'waiting for {what}')
@@ -183,6 +186,11 @@ class Driver:
                           dr.x if dr else math.nan, dr.y if dr else math.nan))
 
 
+def _interrupted(_signum, _frame) -> None:
+    global INTERRUPTED
+    INTERRUPTED = True
+
+
 def _yaw(q) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
@@ -233,7 +241,7 @@ def script(d: Driver) -> None:
 
 
 def print_table(rows, out=sys.stdout) -> None:
-    head = (f'{"t[s]":>6}  {"action":<22} {"encoder":>8} {"travel":>8} {"steer c/t [deg]":>15} '
+    head = (f'{"t[s]":>6}  {"action":<24} {"encoder":>8} {"travel":>8} {"steer c/t [deg]":>15} '
             f'{"head c/t [deg]":>16} {"sonar":>6} {"map":>6} {"true x,y,yaw":>20} '
             f'{"dead-reckoned":>14}')
     print(head, file=out)
@@ -242,7 +250,7 @@ def print_table(rows, out=sys.stdout) -> None:
         t, action, enc, trav, sc, stt, hc, ht, rng, exp, x, y, yaw, dx, dy = r
         sonar = f'{rng:6.3f}' if rng is not None else '     -'
         mp = f'{exp:6.3f}' if exp is not None else '     -'
-        print(f'{t:6.1f}  {action:<22} {enc:8.3f} {trav:8.3f} {sc:7.1f}/{stt:<7.1f} '
+        print(f'{t:6.1f}  {action:<24} {enc:8.3f} {trav:8.3f} {sc:7.1f}/{stt:<7.1f} '
               f'{hc:8.1f}/{ht:<7.1f} {sonar} {mp} {x:7.3f},{y:6.3f},{yaw:6.1f} '
               f'{dx:7.3f},{dy:6.3f}', file=out)
 
@@ -252,6 +260,7 @@ def main(argv=None):
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
 
     from bumpers_ros import paths
     from bumpers_ros.world.map import load_map, MapError
@@ -262,11 +271,16 @@ def main(argv=None):
     except (MapError, RobotConfigError) as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 2
+    # Ctrl-C (or SIGTERM) only sets a flag that the wait loop turns into KeyboardInterrupt:
+    # rclpy's own handler, or an exception raised inside rclpy's C++ calls, would surface as
+    # an unrelated error; so the child is always stopped and the exit code is 130
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _interrupted)
     log = tempfile.NamedTemporaryFile('w+', prefix='sim_demo-', suffix='.log', delete=False)
     proc = start_simulator(args, log)
     code = 1
     driver = None
-    rclpy.init(args=[])
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
     try:
         driver = Driver(proc, time.monotonic() + args.timeout, world, wheelbase)
         driver.wait(lambda: driver.joints is not None and driver.truth is not None

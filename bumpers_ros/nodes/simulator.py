@@ -14,6 +14,8 @@ import time
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock as RclpyClock, ClockType
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, Range
@@ -99,11 +101,20 @@ class SimulatorNode(BumpersNode):
         super().__init__('simulator')
         defaults = node_defaults()
         for name, value in defaults.items():
-            self.declare_parameter(name, value)
+            # numbers may be written 50 or 50.0 on the command line: checked below instead
+            numeric = isinstance(value, float)
+            self.declare_parameter(name, value, ParameterDescriptor(dynamic_typing=numeric))
         get = lambda n: self.get_parameter(n).value  # noqa: E731
+        for name in ('real_time_factor', 'wall_period', 'state_rate', 'step'):
+            value = get(name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                    math.isfinite(value) and value > 0):
+                raise StartupError(f'parameter {name}: {value!r} must be a number > 0')
+        rate = get('sonar_rate')
+        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (
+                math.isfinite(rate) and rate >= 0):
+            raise StartupError(f'parameter sonar_rate: {rate!r} must be a number >= 0')
         self.rtf = float(get('real_time_factor'))
-        if not (math.isfinite(self.rtf) and self.rtf > 0):
-            raise StartupError(f'parameter real_time_factor: {self.rtf!r} must be > 0')
         try:
             nominal = load_map(self.map_file())
             robot = load_robot(self.robot_file())
@@ -141,23 +152,9 @@ class SimulatorNode(BumpersNode):
         self._budget = 0.0
         self._last = time.monotonic()
         self._publish_state()
-        self.timer = self.create_timer(float(get('wall_period')), self.on_tick)
-
-    def event(self, level: str, kind: str, message: str, **extra) -> None:
-        """Log and publish an event, with one logger call site per level.
-
-        rclpy refuses a second severity from the same call site, which the shared
-        ``BumpersNode.event`` has ('Logger severity cannot be changed between calls').
-        """
-        logger, text = self.get_logger(), f'[{kind}] {message}'
-        if level == 'error':
-            logger.error(text)
-        elif level == 'warn':
-            logger.warning(text)
-        else:
-            logger.info(text)
-        self._events.publish(String(data=event_payload(self.get_name(), level, kind, message,
-                                                       **extra)))
+        # the sim is the clock: it ticks on the steady wall clock even if use_sim_time is set
+        self.timer = self.create_timer(float(get('wall_period')), self.on_tick,
+                                       clock=RclpyClock(clock_type=ClockType.STEADY_TIME))
 
     # --- inputs -------------------------------------------------------------------------
     def on_cmd(self, msg: JointState) -> None:

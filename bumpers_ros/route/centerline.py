@@ -81,6 +81,7 @@ def route_through(model: SpatialModel, nodes: Sequence[int], points: Sequence[Po
     relaxed = Checker(model, loose | allowed)
     start, goal = points[0], points[-1]
     centre = list(points[1:-1])
+    centre = _through_ridges(model, check, nodes, [start] + centre + [goal])[1:-1]
     route = [start] + _legs(check, start, goal, centre)
     out = [route[0]]
     for q in route[1:]:
@@ -97,6 +98,31 @@ def route_through(model: SpatialModel, nodes: Sequence[int], points: Sequence[Po
             return []
         out.extend(shorten(relaxed, detour)[1:])
     return straighten(check, _drop_collinear(out), STRAIGHTEN_DEVIATION)
+
+
+def _through_ridges(model: SpatialModel, check: 'Checker', nodes: Sequence[int],
+                    pts: List[Point2]) -> List[Point2]:
+    """Add, inside each V-region crossed for more than D_max, its deepest points near entry/exit.
+
+    Portals only fix where the route crosses borders; a long V-region (a 2F band along a
+    wall) is crossed along its ridge, the middle of the strip (section 2.5.1: "a route that
+    travels down the centers of the appropriate V-areas").
+    """
+    out = [pts[0]]
+    for k, node in enumerate(nodes):
+        p, q = pts[k], pts[k + 1]
+        ridge = model.ridges.get(node)
+        if ridge is not None and math.dist(p, q) > model.d_max and len(ridge):
+            a = tuple(ridge[int(np.argmin(np.hypot(ridge[:, 0] - p[0], ridge[:, 1] - p[1])))])
+            b = tuple(ridge[int(np.argmin(np.hypot(ridge[:, 0] - q[0], ridge[:, 1] - q[1])))])
+            ux, uy = q[0] - p[0], q[1] - p[1]
+            sa = (a[0] - p[0]) * ux + (a[1] - p[1]) * uy
+            sb = (b[0] - p[0]) * ux + (b[1] - p[1]) * uy
+            ll = ux * ux + uy * uy
+            if 0.0 <= sa <= sb <= ll and check.ok(p, a) and check.ok(a, b) and check.ok(b, q):
+                out.extend([(float(a[0]), float(a[1])), (float(b[0]), float(b[1]))])
+        out.append(q)
+    return out
 
 
 def _legs(check: Checker, start: Point2, goal: Point2, centre: List[Point2]) -> List[Point2]:

@@ -6,8 +6,9 @@ entered at a portal point; its cost encodes the five rules of section 2.5.1:
 
 1. orient early: each metre of 0F/1F travel before the first 2F/3F V-region costs
    ``unoriented`` extra (a 1F region is ambiguous until the robot knows its orientation);
-2. fewest regions: each region entered costs ``region_change`` (and each V-region
-   ``v_region_change``, which keeps the route in one V-area when it can);
+2. fewest regions: each region entered costs ``region_change``, each V-region
+   ``v_region_change``, and each change of V-area ``wall_change`` (the robot keeps track of
+   one wall as long as it can instead of crossing to another);
 3. prefer 1F/2F: distance costs ``weight_1f``/``weight_2f`` per metre, ``weight_3f`` in 3F;
 4. no 0F: 0F V-regions are left out of the first search; only when it finds nothing is the
    search repeated with them (``weight_0f`` per metre) and the conduit flagged;
@@ -18,7 +19,10 @@ extra per metre: a sliver along a wall cannot be followed by a robot that drifts
 
 Rule 5 makes a label's cost depend on its history (the distance since the last 3F), so the
 labels reaching a V-region are kept unless another is at least as good in cost, tail and
-orientation (Pareto labels); the first completed route popped is returned.
+orientation (Pareto labels). Labels are ordered by cost plus the heuristic (the tail's cost
+is only charged when a route completes, since a later 3F V-region may still reset it); with
+``heuristic_weight`` 1 the heuristic is a lower bound and the first completed route popped
+is the cheapest.
 """
 
 from dataclasses import dataclass
@@ -83,7 +87,8 @@ def _graph(model: SpatialModel, w: SearchWeights):
         is0f.append(v.type is RegionType.F0)
     for v in model.vregions:
         links.append([(nb, p.point, w.v_region_change
-                       + (w.region_change if model.vregions[nb].region != v.region else 0.0))
+                       + (w.region_change if model.vregions[nb].region != v.region else 0.0)
+                       + (w.wall_change if model.vregions[nb].line != v.line else 0.0))
                       for nb, p in v.neighbours.items()])
     graph = (rate, orienting, is3f, is0f, links)
     model._search_graph = (w, graph)
@@ -96,60 +101,67 @@ def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, g
     h_rate = min(w.weight_1f, w.weight_2f, w.weight_3f) * w.heuristic_weight
     unoriented, end_rate = w.unoriented, w.end_not_3f
     gx, gy = goal
-    dist, hypot = math.dist, math.hypot
-
-    def traverse(lab: _Label, q: Point2) -> Tuple[float, float, bool]:
-        """Cost of crossing ``lab.node`` from its entry to q; new tail and orientation."""
-        n = lab.node
-        d = dist(lab.point, q)
-        cost = d * rate[n]
-        if not lab.oriented and not orienting[n]:
-            cost += unoriented * d
-        tail = 0.0 if is3f[n] else lab.tail + d
-        return lab.g + cost, tail, lab.oriented or orienting[n]
-
+    hypot, heappush, heappop = math.hypot, heapq.heappush, heapq.heappop
     tie = itertools.count()
     heap: List[tuple] = []
     kept: Dict[int, List[_Label]] = {}
+    best_final = math.inf
 
-    def push(lab: _Label) -> None:
+    def add(lab: _Label) -> None:
+        """Keep a label unless another at its V-region is as good in cost, tail, orientation."""
         bucket = kept.get(lab.node)
         if bucket is None:
             kept[lab.node] = [lab]
         else:
+            g, tail, oriented = lab.g, lab.tail, lab.oriented
             for old in bucket:
-                if (old.g <= lab.g + 1e-9 and old.tail <= lab.tail + 1e-9
-                        and (old.oriented or not lab.oriented)):
+                if (old.g <= g + 1e-9 and old.tail <= tail + 1e-9
+                        and (old.oriented or not oriented)):
                     return
+            alive = []
             for old in bucket:
-                if lab.g <= old.g and lab.tail <= old.tail and (lab.oriented
-                                                                or not old.oriented):
+                if g <= old.g and tail <= old.tail and (oriented or not old.oriented):
                     old.dead = True
-            bucket[:] = [old for old in bucket if not old.dead]
-            bucket.append(lab)
+                else:
+                    alive.append(old)
+            alive.append(lab)
+            kept[lab.node] = alive
         px, py = lab.point
-        f = lab.g + end_rate * lab.tail + h_rate * hypot(px - gx, py - gy)
-        heapq.heappush(heap, (f, next(tie), lab, False))
+        # the tail may still be reset by a later 3F V-region: it is not part of f
+        heappush(heap, (lab.g + h_rate * hypot(px - gx, py - gy), next(tie), lab, False))
 
-    push(_Label(start_node, start, 0.0, 0.0, False, None))
+    add(_Label(start_node, start, 0.0, 0.0, False, None))
     expansions = 0
     while heap:
-        f, _, lab, final = heapq.heappop(heap)
+        f, _, lab, final = heappop(heap)
         if final:
             return _conduit(lab, goal, f, expansions)
-        if lab.dead:
+        if lab.dead or f >= best_final:
             continue
         expansions += 1
         if expansions > w.max_expansions:
             return None
-        if lab.node == goal_node:
-            g, tail, _ = traverse(lab, goal)
-            heapq.heappush(heap, (g + end_rate * tail, next(tie), lab, True))
-        for nb, point, enter in links[lab.node]:
+        n = lab.node
+        px, py = lab.point
+        per_metre = rate[n] + (0.0 if lab.oriented or orienting[n] else unoriented)
+        reset = is3f[n]
+        oriented = lab.oriented or orienting[n]
+        if n == goal_node:
+            d = hypot(gx - px, gy - py)
+            g = lab.g + d * per_metre
+            tail = 0.0 if reset else lab.tail + d
+            total = g + end_rate * tail
+            if total < best_final:
+                best_final = total
+                heappush(heap, (total, next(tie), lab, True))
+        for nb, point, enter in links[n]:
             if is0f[nb] and not allow_0f and nb != goal_node:
                 continue
-            g, tail, oriented = traverse(lab, point)
-            push(_Label(nb, point, g + enter, tail, oriented, lab))
+            d = hypot(point[0] - px, point[1] - py)
+            g = lab.g + d * per_metre + enter
+            if g >= best_final:
+                continue
+            add(_Label(nb, point, g, 0.0 if reset else lab.tail + d, oriented, lab))
     return None
 
 

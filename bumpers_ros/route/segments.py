@@ -13,10 +13,11 @@ length and its bounds, entry and exit poses, the openings seen on each side, and
 that ends it: ``far_wall``, ``opening`` (n-th on the left/right, with every opening's position
 bounds), ``corner``, ``region_change`` or ``goal``.
 
-Length bounds (seed sections 2.3, 2.7.10): a segment's end moves with the map features that
-define it (the landmark's wall vertices, the goal) and its start with the previous segment's
-end; each ``uncertain`` group that moves one but not the other by ``amount * shift`` changes
-the length by ``amount * (shift . direction)``, summed over groups as intervals.
+Length bounds (seed sections 2.3, 2.7.10): a segment ends at a region border, which moves
+with the lines that come into or go out of range across it (the last segment: with the goal),
+and starts where the previous one ended; each ``uncertain`` group that moves one end but not
+the other by ``amount * shift`` changes the length by ``amount * (shift . direction)``,
+summed over groups as intervals. A landmark's bounds come alike from its own walls.
 """
 
 from dataclasses import dataclass, field
@@ -297,12 +298,20 @@ def _describe(model, route, k, code, a, b, s0, s1, s, xy, heading, vr, lines, st
     openings = {side_: [o for o in seen[side_] if o.s_start <= length] for side_ in seen}
     before = int(vr[b - 1])
     after = int(vr[b]) if b < len(vr) else before
-    landmark, end_ref = _landmark(model, route, scan, seen, s0, s1, heading_out, last, before,
-                                  after, opt)
+    landmark, landmark_ref = _landmark(model, route, scan, seen, s0, s1, heading_out, last,
+                                       before, after, rtype in WALL_FOLLOWING, opt)
+    # The segment's end moves with the lines that come into or go out of range across the
+    # border it ends at (the goal, for the last segment); the landmark with its own walls.
+    if last:
+        end_ref = [(exit_.x, exit_.y)]
+    else:
+        end_ref = _line_points(model, sum(_changed_lines(model, before, after), [])) \
+            or [(exit_.x, exit_.y)]
     lo, hi = along_interval(model, end_ref, start_ref, direction)
     if 'bounds' not in landmark:      # where the landmark is, along the segment, at the extremes
-        landmark['bounds'] = [round(landmark['distance'] + lo, 4),
-                              round(landmark['distance'] + hi, 4)]
+        l_lo, l_hi = along_interval(model, landmark_ref, start_ref, direction)
+        landmark['bounds'] = [round(landmark['distance'] + l_lo, 4),
+                              round(landmark['distance'] + l_hi, 4)]
     seg = Segment(k, rtype, route.between(s0, s1), vrs, regs, line, side, dist, width, min_width,
                   length, max(0.0, length + lo), length + hi, entry, exit_, landmark, openings,
                   _v_area_runs(model, s[idx] - s0, lines[idx], length, opt.min_run))
@@ -449,7 +458,7 @@ class _Scan:
 
 
 def _landmark(model, route, scan: '_Scan', seen: Dict[str, List[Opening]], s0, s1,
-              exit_: Pose, last, before: int, after: int, opt):
+              exit_: Pose, last, before: int, after: int, follows_wall: bool, opt):
     """Find the landmark that ends the segment and the map points its position moves with."""
     length = s1 - s0
     d_max = model.d_max
@@ -457,7 +466,7 @@ def _landmark(model, route, scan: '_Scan', seen: Dict[str, List[Opening]], s0, s
         return {'kind': 'goal', 'distance': round(length, 4),
                 'point': [round(exit_.x, 4), round(exit_.y, 4)]}, [(exit_.x, exit_.y)]
     turn, s_turn = _turn(route, s1, exit_, opt, d_max)
-    if turn:
+    if turn and follows_wall:          # counting openings along a followed wall (Figure 1.9)
         for o in seen[turn]:
             if o.s_start - 0.5 <= s_turn - s0 <= o.s_end + 0.5:
                 side_list = [x for x in seen[turn] if x.n <= o.n]
@@ -477,17 +486,24 @@ def _landmark(model, route, scan: '_Scan', seen: Dict[str, List[Opening]], s0, s
             lm['side'] = turn
         ref = [line.a, line.b] if line is not None else [(hx, hy)]
         return lm, ref
-    here = set(model.regions[model.vregions[before].region].lines)
-    there = set(model.regions[model.vregions[after].region].lines)
-    gained = sorted(there - here)
-    lost = sorted(here - there)
-    ref = [p for ln in gained + lost for p in (model.lines[ln].a, model.lines[ln].b)]
+    gained, lost = _changed_lines(model, before, after)
     lm = {'kind': 'region_change', 'distance': round(length, 4),
           'gained': [model.lines[ln].as_dict() for ln in gained],
           'lost': [model.lines[ln].as_dict() for ln in lost]}
     if turn:
         lm['side'] = turn
-    return lm, ref or [(exit_.x, exit_.y)]
+    return lm, _line_points(model, gained + lost) or [(exit_.x, exit_.y)]
+
+
+def _changed_lines(model: SpatialModel, before: int, after: int) -> Tuple[List[int], List[int]]:
+    """Lines that come into range (gained) and go out of range (lost) across a border."""
+    here = set(model.regions[model.vregions[before].region].lines)
+    there = set(model.regions[model.vregions[after].region].lines)
+    return sorted(there - here), sorted(here - there)
+
+
+def _line_points(model: SpatialModel, lines: Sequence[int]) -> List[Point2]:
+    return [p for ln in lines for p in (model.lines[ln].a, model.lines[ln].b)]
 
 
 def _turn(route: _Polyline, s1: float, exit_: Pose, opt: RouteOptions, d_max: float):

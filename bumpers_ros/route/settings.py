@@ -34,6 +34,7 @@ class SearchWeights:
     unoriented: float
     region_change: float
     v_region_change: float
+    wall_change: float
     end_not_3f: float
     narrow_width: float
     narrow_weight: float

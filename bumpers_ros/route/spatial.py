@@ -70,6 +70,8 @@ class SpatialModel:
     varea_line: List[int]      # V-area id -> its line
     vregions: List[VRegion]
     component: np.ndarray      # int32 grid: connected component of free space
+    depth: Optional[np.ndarray] = None        # int16 grid: middle_depth (cells)
+    ridges: Dict[int, np.ndarray] = field(default_factory=dict)  # V-region -> (k, 2) points
 
     def cell(self, x: float, y: float) -> Tuple[int, int]:
         j, i = self.raster.cell_of(x, y)
@@ -168,11 +170,14 @@ def build_model(m: Map, radius: float, d_max: float, res: float,
                 for k in range(n_vr)]
     for vr in vregions:
         regions[vr.region].v_regions.append(vr.id)
-    for p in _portals(r, vregion_grid, free, safe):
+    zero_f = free & (r.count == 0)
+    depth = middle_depth(varea_grid, free, zero_f, int(math.ceil(0.5 * d_max / res)))
+    for p in _portals(r, vregion_grid, free, safe, depth):
         vregions[p.a].neighbours[p.b] = p
         vregions[p.b].neighbours[p.a] = Portal(p.b, p.a, p.point, p.length)
     return SpatialModel(m, radius, d_max, lines, r, free, safe, region_grid, varea_grid,
-                        vregion_grid, regions, [int(v) for v in varea_line], vregions, component)
+                        vregion_grid, regions, [int(v) for v in varea_line], vregions, component,
+                        depth, _ridges(r, vregion_grid, free, depth, n_vr))
 
 
 def absorb_slivers(grid: np.ndarray, valid: np.ndarray, n: int, min_cells: int
@@ -320,8 +325,69 @@ def _widths(grid: np.ndarray, valid: np.ndarray, n: int, res: float, d_max: floa
     return (2 * out + 1) * res
 
 
-def _portals(r: Raster, grid: np.ndarray, free: np.ndarray, safe: np.ndarray) -> List[Portal]:
-    """One portal per pair of adjacent V-regions: the border point nearest the border's middle."""
+def middle_depth(varea: np.ndarray, free: np.ndarray, zero_f: np.ndarray, cap: int
+                 ) -> np.ndarray:
+    """Cells from the nearest wall, V-area border or 0F border (chessboard metric, capped).
+
+    The deepest point of a border between two V-regions is the middle of the strip the robot
+    follows: as far as it can be from the walls, the other V-areas and the 0F space (2.5.1).
+    """
+    seed = ~free.copy()
+    seed[:, :-1] |= varea[:, :-1] != varea[:, 1:]
+    seed[:, 1:] |= varea[:, :-1] != varea[:, 1:]
+    seed[:-1, :] |= varea[:-1, :] != varea[1:, :]
+    seed[1:, :] |= varea[:-1, :] != varea[1:, :]
+    seed |= zero_f ^ _dilate(zero_f) if zero_f.any() else False
+    depth = np.full(free.shape, cap, dtype=np.int16)
+    reached = seed
+    depth[reached] = 0
+    for k in range(1, cap):
+        grown = _dilate(reached)
+        new = grown & ~reached
+        if not new.any():
+            break
+        depth[new] = k
+        reached = grown
+    return depth
+
+
+def _ridges(r: Raster, grid: np.ndarray, free: np.ndarray, depth: np.ndarray, n: int
+            ) -> Dict[int, np.ndarray]:
+    """For each V-region, its deepest cells (within one cell of its maximum depth)."""
+    lab = grid[free]
+    dep = depth[free].astype(np.int32)
+    best = np.zeros(n, dtype=np.int32)
+    np.maximum.at(best, lab, dep)
+    on = dep >= best[lab] - 1
+    jj, ii = np.nonzero(free)
+    xs = r.x0 + (ii[on] + 0.5) * r.res
+    ys = r.y0 + (jj[on] + 0.5) * r.res
+    lab = lab[on]
+    order = np.argsort(lab, kind='stable')
+    lab, xs, ys = lab[order], xs[order], ys[order]
+    cuts = np.searchsorted(lab, np.arange(n + 1))
+    return {k: np.column_stack([xs[cuts[k]:cuts[k + 1]], ys[cuts[k]:cuts[k + 1]]])
+            for k in range(n) if cuts[k + 1] > cuts[k]}
+
+
+def _dilate(mask: np.ndarray) -> np.ndarray:
+    """One step of 8-neighbour dilation."""
+    out = mask.copy()
+    out[1:, :] |= mask[:-1, :]
+    out[:-1, :] |= mask[1:, :]
+    rows = out.copy()
+    out[:, 1:] |= rows[:, :-1]
+    out[:, :-1] |= rows[:, 1:]
+    return out
+
+
+def _portals(r: Raster, grid: np.ndarray, free: np.ndarray, safe: np.ndarray,
+             depth: np.ndarray) -> List[Portal]:
+    """One portal per pair of adjacent V-regions: the deepest border point, then the middlest.
+
+    Depth is :func:`middle_depth`; among the deepest border cells (those with clearance
+    R + res preferred) the one nearest the mean of the border wins.
+    """
     u, w = neighbour_pairs(grid, free, equal=False)
     if u.size == 0:
         return []
@@ -343,7 +409,8 @@ def _portals(r: Raster, grid: np.ndarray, free: np.ndarray, safe: np.ndarray) ->
     ax = np.bincount(inv, weights=mx * use, minlength=m) / wsum
     ay = np.bincount(inv, weights=my * use, minlength=m) / wsum
     d = np.hypot(mx - ax[inv], my - ay[inv]) + np.where(use, 0.0, 1e9)
-    order = np.lexsort((d, inv))
+    deep = np.minimum(depth.ravel()[u], depth.ravel()[w]).astype(np.int64)
+    order = np.lexsort((d, -deep, inv))
     first = np.ones(order.size, dtype=bool)
     first[1:] = inv[order][1:] != inv[order][:-1]
     pick = order[first]

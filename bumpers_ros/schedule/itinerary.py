@@ -14,6 +14,17 @@ import math
 from typing import Any, Dict, List, Optional
 
 INF = math.inf
+# Why a step was chosen (Appendix A's vocabulary, then ours); docs/scheduler.md explains each.
+REASONS = {
+    'lowest-rtt': 'the smallest resource tour time over the ready tasks (4.7.2)',
+    'best-dd': 'among the least slack: deadline minus its earliest end (4.2.2)',
+    'closest-dl': 'among the nearest deadlines (4.2.2)',
+    'min-state-change': 'among the smallest state-transition delays (4.2.2)',
+    'only-choice': 'the only ready task',
+    'dependents': 'other tasks wait on it (task weight, 4.2.2)',
+    'first': 'kept when no thinning criterion applies',
+    'improved': 'moved by the improvement phase after the search (improve.py)',
+}
 
 
 def _num(x: float) -> Optional[float]:
@@ -110,9 +121,12 @@ class Result:
             dest = str(pending.get('to', '')) if pending else ''
             speed = pending.get('speed', '') if pending else ''
             mark = '*' if s.get('at_risk') else ''
+            chosen = ' '.join(f'{k} {v:g}' for k, v in (pending or {}).items()
+                              if k.startswith('?') and isinstance(v, (int, float)))
             rows.append((origin, dest, '' if speed == '' else f'{speed:g}', s['task'],
                          _fmt(s['lower']), _fmt(s['upper']), _fmt(s['safe']) + mark,
-                         ' '.join(s['reasons']), str(s.get('action') or s.get('player') or '')))
+                         ' '.join(s['reasons']),
+                         str(s.get('action') or s.get('player') or chosen)))
             pending = None
         widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
         lines = ['  '.join(v.ljust(w) for v, w in zip(r, widths)).rstrip() for r in rows]

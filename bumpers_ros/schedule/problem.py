@@ -22,7 +22,7 @@ from bumpers_ros.schedule.sda import Conditional, SDA
 from bumpers_ros.schedule.tasks import ExecutionWindow, Interval, Task
 
 INF = math.inf
-DOMAINS = ('places', 'vehicles', 'factory', 'baseball')
+DOMAINS = ('places', 'vehicles', 'factory', 'baseball', 'physics')
 TOP_KEYS = ('domain', 'name', 'description', 'start', 'tasks', 'constraints', 'alternatives',
             'restrictions', 'options', 'meta', 'notes')
 TASK_KEYS = ('name', 'duration', 'may_start', 'deadline', 'windows', 'utility', 'after',

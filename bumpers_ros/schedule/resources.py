@@ -66,10 +66,12 @@ class SchedulerVariable:
         return value, delay_of(value)
 
     def _apply(self, name: str, delay_of: Callable[[Any], float], target: float):
-        if name == 'highest+wait':
-            return self.highest
-        if name == 'lowest+wait':
-            return self.lowest
+        if name in ('highest+wait', 'lowest+wait'):    # the highest / lowest usable value
+            usable = [v for v in (self.values or self.continuous)
+                      if math.isfinite(delay_of(v))]
+            if not usable:
+                return None
+            return usable[-1] if name == 'highest+wait' else usable[0]
         if name == 'default':
             return self.default
         candidates = self._candidates(delay_of, target)
@@ -114,6 +116,7 @@ class ResourcePhysics:
     delay: Callable[..., float] = lambda s2, s1, time, **v: 0.0
     plan: Callable[..., Any] = lambda s2, s1, time, **v: None
     variables: Tuple[SchedulerVariable, ...] = ()
+    together: float = 1.0          # speed factor while other motors run (Table 3.1)
 
     def transition(self, s2, s1, time: float, target: float = 0.0,
                    behaviours: Sequence[Any] = ()) -> Optional[Tuple[float, Any, dict]]:
@@ -281,8 +284,15 @@ class StateObject:
         return self.delay(world, time, domain) is not None
 
     def delay(self, world: World, time: float, domain) -> Optional[Transition]:
-        """Return the transition from ``world`` into the required state, or None if impossible."""
-        worst, plans, detail = 0.0, [], {}
+        """Return the transition from ``world`` into the required state, or None if impossible.
+
+        The resources move in parallel (sections 3.2.1, 3.1.2): those without scheduler
+        variables first, so that a variable's match strategy can aim at the time the others
+        reach their states; motors that share power (``together`` < 1) are re-timed as in
+        Table 3.1; each delay is reduced by its time-stamp credit (Table 3.2) and lengthened
+        by any filter restriction's wait (3.2.2).
+        """
+        moves = []
         for prop, target in self.requires.items():
             current = world.get(prop)
             if current == target:
@@ -293,15 +303,29 @@ class StateObject:
             wait = world.filter_wait(prop, target, time)
             if wait is None:
                 return None
+            credit = max(0.0, time - world.stamp(prop, time))
+            moves.append((prop, current, target, physics, wait, credit))
+        moves.sort(key=lambda m: bool(m[3].variables))
+        raw: Dict[str, float] = {}
+        plans, detail, reached = [], {}, 0.0
+        for prop, current, target, physics, wait, credit in moves:
             found = physics.transition(target, current, time + wait,
+                                       target=max(0.0, reached - wait + credit),
                                        behaviours=world.behaviours(prop, time))
             if found is None:
                 return None
             d, plan, chosen = found
-            credit = max(0.0, time - world.stamp(prop, time))
-            worst = max(worst, wait + max(0.0, d - credit))
+            raw[prop] = d
+            reached = max(reached, wait + max(0.0, d - credit))
             plans.append(plan or f'{prop}: {current} -> {target}')
             detail.update(chosen)
+        shared = [m for m in moves if m[3].together < 1.0 and raw[m[0]] > 0]
+        if len(shared) > 1:
+            finish = interacting_delays([(raw[m[0]], 1.0, m[3].together) for m in shared])
+            raw.update({m[0]: f for m, f in zip(shared, finish)})
+            detail['interacting'] = {m[0]: round(f, 6) for m, f in zip(shared, finish)}
+        worst = max((wait + max(0.0, raw[prop] - credit)
+                     for prop, _, _, _, wait, credit in moves), default=0.0)
         return Transition(worst, worst, '; '.join(str(p) for p in plans), detail)
 
     def optimistic(self, world: World, domain) -> float:

@@ -129,6 +129,7 @@ class Searcher:
         self.has_pos = bool(sda.pos)
         self.verbose = n <= 30
         self.sampled = 0.0
+        self.thinned = 0                  # ready tasks dropped by thinning (section 4.2.2)
         self.fast = (not sda.pos and not any(sda.conditionals)
                      and all(len(t.window.windows) == 1 for t in self.tasks)
                      and hasattr(domain, 'vector_delays')
@@ -165,6 +166,11 @@ class Searcher:
                 continue
             arrive = now + tr.lower
             start = task.window.earliest_start(max(arrive, ready), task.duration.lower)
+            if start is not None and prefix.world.restrictions:
+                start = self.held_state_allowed(prefix.world, task, start)
+                if start == INF:
+                    blocked.append(task.name)
+                    continue
             if start is None:
                 self._fail(task.name)
                 return [], ('impending-deadline',
@@ -217,6 +223,7 @@ class Searcher:
                 order = np.argpartition(key, m - 1)[:m] if len(idx) > m else range(len(idx))
                 for p in order:
                     picks.setdefault(int(p), []).append(reason)
+        self.thinned += len(idx) - len(picks)
         out = []
         for p, reasons in sorted(picks.items()):
             j = int(idx[p])
@@ -245,7 +252,36 @@ class Searcher:
         mark(sorted(finite, key=lambda c: c.due - c.end)[:k], 'best-dd')
         if not keep:
             mark(cands[:k], 'first')
+        self.thinned += len(cands) - len(keep)
         return sorted(keep.values(), key=lambda c: c.task)
+
+    def held_state_allowed(self, world, task, start: float) -> Optional[float]:
+        """Start the task when no filter restriction forbids its state while it runs (3.2.2).
+
+        A filter tests the final state of its property; a restriction that comes into force
+        before the task is done (a MAY-START trigger) also applies. A time release makes the
+        task wait for it (None: no window is left), a task release forbids it (``inf``).
+        """
+        needs = getattr(task.state, 'requires', None) or {}
+        for _ in range(len(world.restrictions) + 1):
+            if start is None:
+                return None
+            end = start + task.duration.lower
+            moved = start
+            for a in world.restrictions:
+                r = a.restriction
+                if r.action != 'filter' or r.property not in needs or \
+                        not (a.since < end - EPS and a.until > start + EPS):
+                    continue
+                if r.allows(world.get(r.property), needs[r.property]):
+                    continue
+                if not math.isfinite(a.until):
+                    return INF
+                moved = max(moved, a.until)
+            if moved == start:
+                return start
+            start = task.window.earliest_start(moved, task.duration.lower)
+        return start
 
     # --- children -------------------------------------------------------------------------
 
@@ -444,6 +480,8 @@ class Searcher:
         best_done: Optional[Prefix] = None
         stats['pruned'] = 0
         stats['solutions'] = 0
+        stats['backup_used'] = 0
+        stats['front_overflow'] = 0
         while True:
             if not front:
                 if not backup:
@@ -452,6 +490,7 @@ class Searcher:
                 backup.remove(best)
                 heapq.heapify(backup)
                 front.append(best[2])
+                stats['backup_used'] += 1
             if best_done is not None and stats['prefixes_expanded'] >= extra:
                 break
             if best_done is None and stats['prefixes_expanded'] >= budget:
@@ -510,6 +549,7 @@ class Searcher:
             if len(front) > front_max:
                 front.sort(key=lambda p: (-p.score, p.serial))
                 spill.extend(front[front_max:])
+                stats['front_overflow'] += len(front) - front_max
                 del front[front_max:]
             for p in spill:
                 heapq.heappush(backup, (p.score, p.serial, p))
@@ -557,6 +597,13 @@ class Searcher:
             self.weights = self.board.weights()
         urgent = [c for c in live if abs(c.due - c.end) <= EPS and len(live) > 1]
         self.rtt(prefix, live)
+        low = min(c.rtt for c in live)
+        for c in live:
+            if len(live) > 1 and c.rtt <= low + EPS:
+                c.reasons.insert(0, 'lowest-rtt')
+            step = c.child.step
+            step.reasons = tuple(c.reasons)
+            step.numbers = step.numbers[:3] + (c.rtt,)
         for c in live:
             self.rate(prefix, c, sampled)
             children.append(c.child)
@@ -601,7 +648,9 @@ class Searcher:
                 return None
             arrive = prefix.now + tr.lower
             start = task.window.earliest_start(max(arrive, cd[0]), task.duration.lower)
-            if start is None:
+            if start is not None and prefix.world.restrictions:
+                start = self.held_state_allowed(prefix.world, task, start)
+            if start is None or start == INF:
                 return None
             end = start + task.duration.lower
             due = min(cd[1], task.window.deadline_for(start))
@@ -642,6 +691,7 @@ class Searcher:
 
     def _outcome(self, prefix, reason, stats, cpu0) -> SearchOutcome:
         stats['critics_fired'] = dict(self.board.fired)
+        stats['thinned'] = self.thinned
         stats['final_weights'] = self.weights.as_dict()
         stats['cpu_time'] = round(_time.process_time() - cpu0, 6)
         return SearchOutcome(prefix, reason, stats)

@@ -32,7 +32,9 @@ distances:
   garage: {grocery: 1, po: 2}
   grocery: {po: 2}
 tasks:
-  - {name: drop-off-car, place: garage, gives: [car], duration: 1}
+  # The car stays the robot's: while it is in the shop the car-unavailable restriction
+  # below (triggered by drop-off-car, released by pick-up-car) makes every trip a walk.
+  - {name: drop-off-car, place: garage, duration: 1}
   - {name: pick-up-car, place: garage, gets: [car], duration: 1}
   - {name: drop-off-laundry, place: laundr-o-mat, gives: [laundry], duration: 1}
   - {name: transfer-laundry, place: laundr-o-mat, duration: [5, 10]}

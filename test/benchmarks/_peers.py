@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import math
 import time
 from typing import List, Mapping, Optional
+import warnings
 
 import numpy as np
 
@@ -62,8 +63,10 @@ def solve_pyvrp(doc: Mapping, time_limit: float, seed: int = 0) -> PeerResult:
     vehicles = [pyvrp.VehicleType(1, start_depot=0, end_depot=1)]
     data = pyvrp.ProblemData(locations, clients, depots, vehicles, [mat], [mat])
     began = time.process_time()
-    result = pyvrp.solve(data, MaxRuntime(time_limit), seed=seed, collect_stats=False,
-                         display=False)
+    with warnings.catch_warnings():          # "penalty bound" notes on hard instances
+        warnings.simplefilter('ignore')
+        result = pyvrp.solve(data, MaxRuntime(time_limit), seed=seed, collect_stats=False,
+                             display=False)
     cpu = time.process_time() - began
     best = result.best
     if not best.is_feasible() or not best.routes():

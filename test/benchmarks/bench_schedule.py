@@ -175,6 +175,9 @@ def main(argv=None) -> int:
     parser.add_argument('--peers', default='pyvrp,ortools',
                         help="comma-separated peers from pyvrp, ortools; 'none' for none")
     parser.add_argument('--no-ours', action='store_true', help='run only the peers')
+    parser.add_argument('--peers-from', metavar='JSON',
+                        help="reuse the peers' records of an earlier run of the same instances, "
+                             'time limit and slop rule instead of running them again')
     parser.add_argument('--no-improve', action='store_true',
                         help='solve(problem, improve=False): the search alone')
     parser.add_argument('--time-limit', type=float, default=1.0,
@@ -190,6 +193,7 @@ def main(argv=None) -> int:
     if unknown or args.instances < 1 or not sizes or min(sizes) < 1:
         parser.error(f'bad arguments: peers {unknown}, instances {args.instances}, n {sizes}')
     options = {'improve': False} if args.no_improve else {}
+    reused = _load_peers(args, peers) if args.peers_from else {}
     info = machine()
     print('bench_schedule: section 6.2 random workstations')
     print(f'machine: {info["nproc"]} x {info["cpu"]}, python {info["python"]}, '
@@ -213,7 +217,9 @@ def main(argv=None) -> int:
             if not args.no_ours:
                 record['ours'] = run_ours(doc, options)
             for peer in peers:
-                record[peer] = run_peer(peer, doc, args.time_limit, seed)
+                old = reused.get((n, seed), {}).get(peer)
+                record[peer] = old if old is not None else run_peer(peer, doc,
+                                                                    args.time_limit, seed)
             records.append(record)
         summary = summarize(n, records, peers)
         print_table(summary, peers)
@@ -223,6 +229,18 @@ def main(argv=None) -> int:
         path.write_text(json.dumps(out, indent=1))
     print(f'\nwall time {time.time() - began:.0f} s; results in {path}')
     return 0
+
+
+def _load_peers(args, peers) -> dict:
+    """Peer records by (n, seed) from an earlier run with the same settings."""
+    old = json.loads(Path(args.peers_from).read_text())
+    for key in ('time_limit', 'slop_rule'):
+        if old['args'][key] != getattr(args, key):
+            sys.exit(f'{args.peers_from}: args.{key} is {old["args"][key]!r}, '
+                     f'this run has {getattr(args, key)!r}')
+    print(f'peers: records reused from {args.peers_from} (run of the same instances)')
+    return {(size['summary']['n'], rec['seed']): {p: rec[p] for p in peers if p in rec}
+            for size in old['sizes'] for rec in size['records']}
 
 
 if __name__ == '__main__':

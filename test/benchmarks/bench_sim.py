@@ -1,10 +1,10 @@
 """Simulator speed on office.yaml: real-time factor while driving with 10 pings/s, cost of a ping.
 
 Usage: ``make bench BENCH=sim`` or ``.venv/bin/python test/benchmarks/bench_sim.py
-[--map office.yaml] [--seconds 600] [--node]``. Prints a table. ``--node`` also runs the
-``simulator`` executable (needs ``make build`` and a sourced install) asked for an
-unreachable real-time factor, and reports the sim seconds per wall second it delivers over
-DDS, publishing everything, plus its CPU use at real_time_factor 50.
+[--map office.yaml] [--seconds 600] [--no-node]``. Prints a table. It also runs the
+``simulator`` executable (after ``make build``, in a sourced install; ``--no-node`` skips it)
+at real_time_factor 50, 1000 and 5000, the robot driving, and reports the sim
+seconds per wall second it delivers over DDS, publishing everything, and its CPU use.
 """
 
 import argparse
@@ -119,7 +119,7 @@ def bench_node(map_file: Path, wall_seconds: float) -> list:
         cmd.publish(msg)
     timer = node.create_timer(0.5, drive)
     try:
-        for rtf in (50.0, 1000.0):
+        for rtf in (50.0, 1000.0, 5000.0):
             proc = subprocess.Popen(
                 [str(exe), '--ros-args', '-p', f'map:={map_file}',
                  '-p', f'real_time_factor:={rtf}', '-p', 'sonar_rate:=10.0'], env=env,
@@ -160,7 +160,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--map', default='office.yaml')
     ap.add_argument('--seconds', type=float, default=600.0, help='sim seconds per core run')
-    ap.add_argument('--node', action='store_true', help='also measure the simulator node')
+    ap.add_argument('--no-node', action='store_true',
+                    help='skip the simulator node (measured when install/ holds it)')
     ap.add_argument('--node-seconds', type=float, default=5.0)
     args = ap.parse_args(argv)
     map_file = paths.map_path(args.map)
@@ -174,7 +175,8 @@ def main(argv=None):
         print(f'{name:<26} {rtf:8.0f} {per_step:8.1f} {pings:6d} {bumps:6d} {travel:9.1f}')
     print(f'one ping: ray fan of {rays} rays {cast_us:.0f} us; whole reading (fan, floor '
           f'surface, error) {measure_us:.0f} us')
-    if args.node:
+    exe = ROOT / 'install' / 'lib' / 'bumpers_ros' / 'simulator'
+    if not args.no_node and exe.exists():
         print(f'{"simulator node (DDS)":<26} {"asked RTF":>10} {"got RTF":>8} {"CPU %":>6}')
         for rtf, got, cpu in bench_node(map_file, args.node_seconds):
             print(f'{"drive, 10 pings/s":<26} {rtf:10.0f} {got:8.1f} {cpu:6.0f}')
