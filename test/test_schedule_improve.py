@@ -185,3 +185,11 @@ def test_the_start_time_counts():
 @pytest.mark.parametrize('order', [[], ['a']])
 def test_short_orders_come_back_as_they_are(order):
     assert improve_sequence(order, 's', 0.0, _euclid(SQUARE), {}, {}) == order
+
+
+def test_a_place_visited_twice_keeps_both_visits():
+    travel = _euclid({**SQUARE, 'd': (5, 5)})
+    order = ['a', 'd', 'b', 'c', 'd']
+    out = improve_sequence(order, 's', 0.0, travel, {}, {'d': [(0.0, 100.0)]})
+    assert sorted(out) == sorted(order)
+    assert sequence_length(out, 's', travel) <= sequence_length(order, 's', travel)

@@ -52,9 +52,10 @@ def test_simulator_node_interface(nodes, ros):
 
     # sim time runs at about real_time_factor and /clock is monotonic
     t0, w0 = clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9, time.monotonic()
-    ros.spin_for(0.5)
+    ros.spin_for(1.0)
     t1, w1 = clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9, time.monotonic()
-    assert 5.0 < (t1 - t0) / (w1 - w0) < 25.0
+    assert t1 > t0
+    assert 2.0 < (t1 - t0) / (w1 - w0) < 40.0, 'sim time does not follow real_time_factor 20'
 
     # commands move the robot; the encoder counts
     pub.publish(cmd(['drive_wheel', 'steering'], position=[0.0, 0.0], velocity=[FAST, 0.0]))

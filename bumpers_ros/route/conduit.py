@@ -50,7 +50,7 @@ class Conduit:
     expansions: int
 
 
-@dataclass
+@dataclass(slots=True)
 class _Label:
     node: int
     point: Point2
