@@ -9,9 +9,10 @@
 # +-1.0 m, the second within +-1.5 m; the places in them move with them.
 name: second_left
 description: Hallway with two left-branching corridors at uncertain positions; lab down the second
-robot_start: [1.0, 1.0, 0.0]
+robot_start: [3.0, 1.0, 0.0]
 places:
-  start: [1.0, 1.0, 0.0]               # west end, 1 m off the right-hand (south) wall
+  start: [3.0, 1.0, 0.0]               # in the hallway (beyond D_max of its west end), 1 m off
+                                       # the right-hand (south) wall
   first_corridor: [9.0, 7.0, 1.5708]   # down the first left corridor
   lab: [24.75, 9.0, 1.5708]            # down the second left corridor, 2.5 m before its end
   hall_end: [28.5, 1.5, 0.0]           # east end of the main hallway

@@ -127,8 +127,9 @@ def test_second_left_has_two_left_corridors_at_uncertain_positions():
         assert world.wall('corr2_west').points[0] == (23.75 + amount, 3.0)
         assert world.places['lab'].x == pytest.approx(24.75 + amount)
         assert world.wall('hall_north_b').points == ((10.0, 3.0), (23.75 + amount, 3.0))
-    start = m.places['start']
-    assert walls_within(m, start.x, start.y, 1.01) == {'hall_south', 'hall_west'}
+    start = m.places['start']          # in the hallway, 1 m off the followed wall, past the
+    assert walls_within(m, start.x, start.y, 1.01) == {'hall_south'}   # west end's D_max
+    assert 'hall_west' not in walls_within(m, start.x, start.y, 2.6)
 
 
 def test_second_left_lab_is_down_the_second_corridor():

@@ -60,9 +60,8 @@ def test_hall_132_is_one_wall_following_2f_stretch_between_3f_ends():
 def test_second_left_follows_the_hallway_to_the_second_left_opening():
     pl = planner('second_left')
     route = pl.plan(place('second_left', 'start'), place('second_left', 'lab'))
-    walls = [s for s in route.segments if s.feedback == 'follow_wall']
-    first = walls[0]
-    assert route.segments.index(first) <= 1              # only the 3F start corner before it
+    first = route.segments[0]               # the start lies in the hallway, past its corner
+    assert first.feedback == 'follow_wall'
     assert first.wall.wall_id == 'hall_south' and first.side == 'right'
     # down the middle of the south V-area (R .. the hallway's centre line at 1.5 m)
     assert first.wall_distance == pytest.approx((R + 1.5) / 2, abs=0.15)

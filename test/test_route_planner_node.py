@@ -114,7 +114,7 @@ def test_refusals_answer_an_empty_path_and_say_why(ros, planner, start, goal, fr
 def test_empty_start_frame_means_the_robot_start(ros, planner):
     resp = ros.call(GetPlan, '/route_planner/plan_route', request((0.0, 0.0), (28.5, 1.5), ''))
     first = resp.plan.poses[0].pose.position
-    assert (first.x, first.y) == (1.0, 1.0)
+    assert (first.x, first.y) == (3.0, 1.0)        # second_left's robot_start
 
 
 def test_bad_map_exits_non_zero_with_the_loaders_message(nodes, tmp_path):

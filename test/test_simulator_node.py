@@ -47,7 +47,7 @@ def test_simulator_node_interface(nodes, ros):
     out = nodes.output(proc)
     assert 'second_corridor=+0.500 m' in out and 'first_corridor=' in out   # amounts logged
     start = truth[-1].pose.pose.position
-    assert (start.x, start.y) == pytest.approx((1.0, 1.0))
+    assert (start.x, start.y) == pytest.approx((3.0, 1.0))
     assert joints[-1].name == ['drive_wheel', 'steering', 'head']
 
     # sim time runs at about real_time_factor and /clock is monotonic

@@ -277,9 +277,3 @@ def _drop_collinear(pts: List[Point2]) -> List[Point2]:
             out.append(b)
     out.append(pts[-1])
     return out
-
-
-def clearance(model: SpatialModel, route: Sequence[Point2]) -> float:
-    """Return the smallest distance from the route to any wall (exact)."""
-    geom = LineString(route) if len(route) > 1 else Point(route[0])
-    return float(min(w.geometry.distance(geom) for w in model.map.walls))

@@ -17,11 +17,11 @@ Consecutive collinear edges of one wall count as one line (see :mod:`raster`).
 from dataclasses import dataclass, field
 import enum
 import math
-from typing import List, Optional, Sequence, Tuple
+from typing import List, Sequence, Tuple
 
 import numpy as np
 
-from bumpers_ros.route.raster import Line, segment_distance
+from bumpers_ros.route.raster import Line
 
 
 class RegionType(str, enum.Enum):
@@ -85,26 +85,9 @@ def _foot(p, line: Line) -> Tuple[float, float]:
     return ax + t * dx, ay + t * dy
 
 
-def lines_in_range(lines: Sequence[Line], point: Tuple[float, float], d_max: float,
-                   ends: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> List[Line]:
-    """Return the lines within D_max of a point (one cell's label, exactly).
-
-    ``ends``: the lines' end points as two (n, 2) arrays, when called for many points.
-    """
-    if not lines:
-        return []
-    a, b = ends if ends is not None else line_ends(lines)
-    px, py = point
-    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    t = np.clip(((px - a[:, 0]) * dx + (py - a[:, 1]) * dy) / (dx * dx + dy * dy), 0.0, 1.0)
-    d = np.hypot(px - a[:, 0] - t * dx, py - a[:, 1] - t * dy)
-    return [lines[k] for k in np.nonzero(d < d_max)[0]]
-
-
 def line_ends(lines: Sequence[Line]) -> Tuple[np.ndarray, np.ndarray]:
     """Return the lines' end points as two (n, 2) arrays."""
     return np.array([ln.a for ln in lines]), np.array([ln.b for ln in lines])
 
 
-__all__ = ['classify', 'lines_in_range', 'Region', 'RegionType', 'segment_distance',
-           'TypingRules']
+__all__ = ['classify', 'line_ends', 'Region', 'RegionType', 'TypingRules']

@@ -66,7 +66,7 @@ HEADER = (f'{"map":<14} {"segs":>6} {"cells":>9} {"regions":>7} {"v_regs":>8} '
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--pairs', type=int, default=20, help='queries per map')
-    parser.add_argument('--repeat', type=int, default=3,
+    parser.add_argument('--repeat', type=int, default=5,
                         help='runs of each query; the best counts (the machine is shared)')
     parser.add_argument('--sizes', default='50,200,800,3200',
                         help='generated office sizes (wall segments) for the scaling table')
