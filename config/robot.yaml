@@ -24,12 +24,18 @@ steering:                   # one stepper motor, counter zeroed at the left stop
   rate_deg: 90.0            # deg/s the stepper turns (pulse rate = rate_deg / step_deg)
   step_deg: 1.8             # deg per stepper pulse
   lost_step_probability: 0.02   # a pulse that friction keeps from turning the wheel
-  spurious_steps_per_m: 0.5     # unpulsed steps per metre travelled, at full lock (scales with
-                                # |true angle| / max angle: the robot's own torques)
-  spurious_base_per_m: 0.0      # unpulsed steps per metre at any angle (0 keeps straight runs clean)
-  spurious_toward_center: 0.75  # fraction of unpulsed steps that turn the wheel toward straight
+  spurious_steps_per_m: 0.5     # lasting unpulsed steps per metre rolled at full lock, scaling
+                                # with |true angle| / max angle (the tyre's aligning torque grows
+                                # with the angle; none at straight)
+  spurious_toward_center: 0.75  # fraction of those that turn the wheel toward straight
+  kick_per_m: 1.0               # knocks per metre rolled at any angle, straight too: a bump turns
+                                # the wheel one step aside without a pulse ...
+  kick_length: 0.03             # m: ... and the stepper's holding torque pulls it back after this
+                                # roll; the heading a knock costs is taken from the drift budget,
+                                # so Figure 2.16's bound still holds
 drift:                      # lateral drift, bounded as Figure 2.16, trending (footnote 6, 2.6.1)
-  bound:                    # max lateral drift per distance travelled at each speed
+  bound:                    # max lateral drift per distance travelled at each speed, on every
+                            # course (measured from the last steering command or placement)
     slow: 0.1
     medium: 0.15
     fast: 0.2
@@ -40,14 +46,17 @@ drift:                      # lateral drift, bounded as Figure 2.16, trending (f
 head:
   travel_deg: 350.0         # between hard stops, centred on straight ahead
   rate_deg: 18.0            # deg/s (Figure 1.14), the fastest the head turns
-  error_sd_deg: 0.3         # sd of the true head angle about the counter after each move
+  error_sd_deg: 0.3         # sd of a fresh error of the true head angle after each move
+  slip_sd_deg: 0.05         # sd per move of slipped steps that add up until the next homing
+                            # (turning to the left stop): after 100 moves about 0.5 deg
 sonar:
   height: 0.45              # m, H above the floor
   half_angle_deg: 10.0      # phi; cone of dispersion 2 phi; D_max = H / sin(phi) = 2.59 m
   min_range: 0.1016         # m, 4 in: nearer echoes read as min_range
   ping_time: 0.1            # s one ping takes (reading published this long after emission)
-  rays: 21                  # rays in the fan across 2 phi (1 deg apart: a 10 cm post at D_max
-                            # subtends 2.2 deg)
+  rays: 21                  # rays in the fan across 2 phi, 1 deg apart: 4.5 cm apart at D_max,
+                            # so a 10 cm post there takes 2 rays (11 rays, 10 cm apart, is the
+                            # least that cannot miss it: arc D_max * 2 phi / (rays - 1) <= 0.1 m)
   offset: 0.0               # m from the head axis (body centre) to the transducer along the beam
   accuracy_relative: 0.01   # epsilon: sd of the reading = max(absolute, relative * range)
   accuracy_absolute: 0.003  # m

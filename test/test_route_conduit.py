@@ -3,7 +3,7 @@
 from dataclasses import replace
 from types import SimpleNamespace
 
-from bumpers_ros.route.conduit import find_conduit
+from bumpers_ros.route.conduit import _search, entering_bound, find_conduit
 from bumpers_ros.route.regions import RegionType
 from bumpers_ros.route.settings import load_settings
 from bumpers_ros.route.spatial import Portal, VRegion
@@ -35,13 +35,20 @@ def route(model, w=WEIGHTS):
 
 
 def test_rule_3_prefers_1f_2f_over_3f():
-    c = route(diamond(F3, F2))
+    model = diamond(F3, F2, upper_y=0.5, lower_y=-0.8)      # the 3F way is shorter
+    c = route(model)
     assert c.nodes == [0, 2, 3] and not c.crosses_0f
+    # without rule 3 (3F as cheap as 2F) the shorter 3F way wins: the rule decides
+    assert route(model, replace(WEIGHTS, weight_3f=WEIGHTS.weight_2f)).nodes == [0, 1, 3]
 
 
 def test_rule_4_avoids_0f_even_when_it_is_shorter_and_flags_it_when_forced():
-    c = route(diamond(F0, F3, upper_y=0.1, lower_y=-3.0))
+    model = diamond(F0, F3, start_type=F2, upper_y=0.1, lower_y=-3.0)
+    c = route(model)
     assert c.nodes == [0, 2, 3] and not c.crosses_0f
+    # the 0F way is the cheaper one once 0F is allowed at an ordinary rate: only rule 4 stops it
+    cheap = replace(WEIGHTS, weight_0f=WEIGHTS.weight_3f)
+    assert _search(model, (0.0, 0.0), (10.0, 0.0), 0, 3, cheap, allow_0f=True).nodes == [0, 1, 3]
     only = graph({0: (F2, 0, 0, (0.0, 0.0)), 1: (F0, 1, 1, (5.0, 0.0)),
                   2: (F3, 2, 2, (10.0, 0.0))}, [(0, 1, (2.0, 0.0)), (1, 2, (8.0, 0.0))])
     forced = route(only)
@@ -56,13 +63,15 @@ def test_rule_1_orients_in_2f_before_a_long_1f_stretch():
 
 
 def test_rule_2_fewest_regions_and_wall_changes():
-    # upper: two V-regions of one region and one wall; lower: two regions and two walls
+    # upper: two V-regions of one region and one wall; lower (shorter): two regions, two walls
     model = graph({0: (F2, 0, 0, (0.0, 0.0)), 1: (F2, 1, 0, (3.0, 0.5)),
-                   2: (F2, 1, 0, (7.0, 0.5)), 3: (F2, 2, 1, (3.0, -0.5)),
-                   4: (F2, 3, 2, (7.0, -0.5)), 5: (F3, 4, 0, (10.0, 0.0))},
+                   2: (F2, 1, 0, (7.0, 0.5)), 3: (F2, 2, 1, (3.0, -0.3)),
+                   4: (F2, 3, 2, (7.0, -0.3)), 5: (F3, 4, 0, (10.0, 0.0))},
                   [(0, 1, (1.5, 0.5)), (1, 2, (5.0, 0.5)), (2, 5, (8.5, 0.5)),
-                   (0, 3, (1.5, -0.5)), (3, 4, (5.0, -0.5)), (4, 5, (8.5, -0.5))])
+                   (0, 3, (1.5, -0.3)), (3, 4, (5.0, -0.3)), (4, 5, (8.5, -0.3))])
     assert route(model).nodes == [0, 1, 2, 5]
+    free = replace(WEIGHTS, region_change=0.0, wall_change=0.0)
+    assert route(model, free).nodes == [0, 3, 4, 5]
 
 
 def test_rule_5_ends_through_3f():
@@ -70,3 +79,14 @@ def test_rule_5_ends_through_3f():
     model = diamond(F2, F3, goal_type=F2, upper_y=0.5, lower_y=-0.6)
     assert route(model).nodes == [0, 2, 3]
     assert route(model, replace(WEIGHTS, end_not_3f=0.0)).nodes == [0, 1, 3]
+
+
+def test_the_heuristic_bound_is_the_least_entering_cost_and_proves_unreachability():
+    model = diamond(F2, F0, goal_type=F3)
+    links = [[(nb, p.point, 1.0) for nb, p in v.neighbours.items()] for v in model.vregions]
+    is0f = [v.type is F0 for v in model.vregions]
+    bound, _ = entering_bound(links, is0f, 3, 0, allow_0f=True)
+    assert bound == [2.0, 1.0, 1.0, 0.0]
+    cut = graph({0: (F2, 0, 0, (0.0, 0.0)), 1: (F0, 1, 1, (5.0, 0.0)),
+                 2: (F3, 2, 2, (10.0, 0.0))}, [(0, 1, (2.0, 0.0)), (1, 2, (8.0, 0.0))])
+    assert _search(cut, (0.0, 0.0), (10.0, 0.0), 0, 2, WEIGHTS, allow_0f=False) is None

@@ -6,6 +6,7 @@ import random
 import numpy as np
 import pytest
 from shapely.geometry import LineString, Point
+import yaml
 
 from bumpers_ros.paths import config_path, map_path
 from bumpers_ros.payload import decode, encode
@@ -172,3 +173,69 @@ def test_an_obstructed_goal_moves_within_the_tolerance():
     assert abs(end[0] - 12.0) < 0.05 and R <= end[1] <= 0.1 + 0.3
     with pytest.raises(RouteRefusal):
         pl.plan((1.0, 1.0), (12.0, 0.1), tolerance=0.05)
+
+
+def mirrored_second_left():
+    """second_left reflected in y = 0: the corridors branch off to the right."""
+    doc = yaml.safe_load(map_path('second_left').read_text())
+    for w in doc['walls']:
+        w['points'] = [[x, -y] for x, y in w['points']]
+    for g in doc['uncertain']:
+        g['area'] = [[x, -y] for x, y in g['area']]
+    doc['places'] = {k: [x, -y, -yaw] for k, (x, y, yaw) in doc['places'].items()}
+    doc['robot_start'] = [3.0, -1.0, 0.0]
+    return RoutePlanner(parse_map(doc), R, D)
+
+
+def test_a_branch_on_the_right_ends_the_hallway_at_the_second_opening_on_the_right():
+    route = mirrored_second_left().plan((3.0, -1.0), (24.75, -9.0))
+    first = route.segments[0]
+    assert first.wall.wall_id == 'hall_south' and first.side == 'left'
+    lm = first.landmark
+    assert lm['kind'] == 'opening' and lm['side'] == 'right' and lm['n'] == 2
+    assert [o['side'] for o in lm['openings']] == ['right', 'right']
+    # its position bounds are the second corridor's uncertainty (+-1.5 m)
+    assert lm['bounds'][1] - lm['bounds'][0] == pytest.approx(3.0, abs=0.01)
+    assert first.max_length - first.min_length == pytest.approx(3.0, abs=0.01)
+
+
+def test_a_turn_against_a_wall_ahead_is_a_corner_landmark():
+    doc = {'name': 'ell', 'robot_start': [3.0, 1.0],
+           'walls': [{'id': 'outer', 'points': [[0, 0], [20, 0], [20, 20]]},
+                     {'id': 'inner', 'points': [[0, 3], [17, 3], [17, 20]]},
+                     {'id': 'west', 'points': [[0, 0], [0, 3]]},
+                     {'id': 'top', 'points': [[17, 20], [20, 20]]}]}
+    route = RoutePlanner(parse_map(doc), R, D).plan((3.0, 1.0), (18.5, 17.0))
+    corners = [s.landmark for s in route.segments if s.landmark['kind'] == 'corner']
+    assert corners and corners[0]['side'] == 'left'
+    ahead = corners[0]['wall']
+    assert ahead['id'] == 'outer' and ahead['geometry'] == [[20.0, 0.0], [20.0, 20.0]]
+    # no uncertain groups: every bound is the nominal value
+    for s in route.segments:
+        assert s.min_length == pytest.approx(s.length) == pytest.approx(s.max_length)
+
+
+def test_the_payload_is_plain_json_with_every_documented_field():
+    route = planner('hall_132').plan(place('hall_132', 'start'), place('hall_132', 'end'))
+    doc = json.loads(encode(ROUTE_SCHEMA, **route.payload('g')))
+
+    def numbers_are_plain(v):
+        if isinstance(v, dict):
+            return all(numbers_are_plain(x) for x in v.values())
+        if isinstance(v, list):
+            return all(numbers_are_plain(x) for x in v)
+        return v is None or isinstance(v, (bool, int, float, str))
+    assert numbers_are_plain(route.payload('g'))
+    for key in ('goal_id', 'frame_id', 'map', 'radius', 'd_max', 'start', 'goal', 'length',
+                'crosses_0f', 'conduit', 'path', 'segments'):
+        assert key in doc, key
+    follow = doc['segments'][1]
+    for key in ('index', 'type', 'feedback', 'zero_f', 'v_regions', 'regions', 'wall', 'width',
+                'min_width', 'length', 'min_length', 'max_length', 'entry', 'exit', 'landmark',
+                'openings', 'v_areas', 'path'):
+        assert key in follow, key
+    assert set(follow['wall']) >= {'id', 'line', 'edges', 'geometry', 'side', 'distance'}
+    assert set(follow['entry']) == {'x', 'y', 'yaw'} == set(follow['exit'])
+    assert follow['landmark']['kind'] == 'far_wall' and 'bounds' in follow['landmark']
+    lo, hi = follow['landmark']['bounds']
+    assert hi - lo == pytest.approx(5.0, abs=0.01)             # the far wall's +-2.5 m

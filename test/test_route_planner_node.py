@@ -8,7 +8,7 @@ from nav_msgs.srv import GetPlan
 import pytest
 from ros_harness import NodeProcesses
 from std_msgs.msg import String
-from visualization_msgs.msg import MarkerArray
+from visualization_msgs.msg import Marker, MarkerArray
 
 from bumpers_ros.payload import decode
 
@@ -70,11 +70,32 @@ def test_navigate_publishes_a_route_with_a_new_goal_id_each_time(ros, planner):
     assert ros.wait_for(lambda: len(routes) >= 2, 10)
     doc2 = decode(routes[-1].data, 'bumpers/route/1', ['goal_id'])
     assert doc2['goal_id'] != doc['goal_id']
-    assert ros.wait_for(lambda: grid and markers, 10)
+    answered = [v for ps in second.plan.poses
+                for v in (ps.pose.position.x, ps.pose.position.y)]
+
+    def drawn(msg):
+        return [v for m in msg.markers if m.ns == 'route'
+                for p in m.points for v in (p.x, p.y)]
+    assert ros.wait_for(lambda: grid and markers
+                        and drawn(markers[-1]) == pytest.approx(answered), 10)
     g = grid[-1]
     assert g.info.width * g.info.height == len(g.data) and 100 in g.data
-    namespaces = {m.ns for m in markers[-1].markers}
-    assert {'regions_1F', 'regions_2F', 'regions_3F', 'v_area_borders'} <= namespaces
+    by_ns = {m.ns: m for m in markers[-1].markers}
+    for t in ('1F', '2F', '3F'):                  # region fills: whole triangles, by type
+        fill = by_ns[f'regions_{t}']
+        assert fill.type == Marker.TRIANGLE_LIST and fill.points and len(fill.points) % 3 == 0
+    for ns in ('region_outlines', 'v_area_borders'):
+        lines = by_ns[ns]
+        assert lines.type == Marker.LINE_LIST and lines.points and len(lines.points) % 2 == 0
+    # the fills cover exactly the free space: their area is that of the /map's free cells
+    area = 0.0
+    for t in ('0F', '1F', '2F', '3F'):
+        p = by_ns[f'regions_{t}'].points
+        for a, b, c in zip(p[0::3], p[1::3], p[2::3]):
+            area += abs((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y)) / 2
+    free = sum(1 for v in g.data if v == 0) * g.info.resolution ** 2
+    assert area == pytest.approx(free, rel=1e-6)
+    assert by_ns['route'].type == Marker.LINE_STRIP       # the route last answered (above)
 
 
 def test_plan_route_answers_without_publishing(ros, planner):

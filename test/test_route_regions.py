@@ -4,9 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from shapely.geometry import Point
 
 from bumpers_ros.paths import config_path, map_path
 from bumpers_ros.route.components import label_components
+from bumpers_ros.route.outline import border_segments, label_boxes, label_polygons
 from bumpers_ros.route.raster import straight_lines
 from bumpers_ros.route.regions import RegionType
 from bumpers_ros.route.settings import load_settings, SettingsError
@@ -65,6 +67,44 @@ def test_a_pillar_is_a_landmark_and_polygons_cover_the_cells():
     assert not m.free[j, i]            # inside the pillar
     reg = m.regions[m.region_grid[m.cell(7.0, 6.0)]]
     assert m.region_polygon(reg.id).area == pytest.approx(reg.area, rel=1e-6)
+    assert 'pillar' in reg.walls
+
+
+def test_every_region_and_v_region_keeps_its_exact_outline():
+    m = build_model(load_map(map_path('second_left')), R, D, RES, min_v_region_area=0.02)
+    r = m.raster
+    for reg in m.regions:
+        assert reg.polygon.area == pytest.approx(reg.cells * RES * RES, rel=1e-9)
+        assert reg.walls == tuple(dict.fromkeys(m.lines[k].wall_id for k in reg.lines))
+    for vr in m.vregions:
+        assert vr.polygon.area == pytest.approx(vr.cells * RES * RES, rel=1e-9)
+    # a cell centre lies in the polygon of its own region and of no other
+    rng = np.random.default_rng(3)
+    jj, ii = np.nonzero(m.free)
+    for k in rng.choice(jj.size, 50, replace=False):
+        x, y = r.centre(jj[k], ii[k])
+        own = m.region_grid[jj[k], ii[k]]
+        inside = [reg.id for reg in m.regions if reg.polygon.contains(Point(x, y))]
+        assert inside == [own]
+
+
+def test_outline_boxes_cover_the_labels_and_borders_separate_them():
+    labels = np.array([[0, 0, 1],
+                       [0, 0, 1],
+                       [-1, 2, 2]])
+    lab, boxes = label_boxes(labels)
+    cover = np.full(labels.shape, -1)
+    for k, (j0, j1, i0, i1) in zip(lab, boxes):
+        assert (cover[j0:j1, i0:i1] == -1).all()           # boxes never overlap
+        cover[j0:j1, i0:i1] = k
+    assert (cover == labels).all() and len(boxes) == 3     # the 2x2 block is one box
+    polys = label_polygons(labels, 3, (10.0, 20.0, 0.5))
+    assert [p.area for p in polys] == [1.0, 0.5, 0.5]
+    assert polys[0].bounds == (10.0, 20.0, 11.0, 21.0)
+    segs = border_segments(labels, labels >= 0, (0.0, 0.0, 1.0))
+    # the 0|1 border (x 2, y 0..2) and the 0/2 + 1/2 border (y 2, x 1..3) are one run each;
+    # nothing is drawn against the background cell
+    assert sorted(map(tuple, segs.tolist())) == [(1.0, 2.0, 3.0, 2.0), (2.0, 0.0, 2.0, 2.0)]
 
 
 def test_free_space_is_the_walls_grown_by_r():

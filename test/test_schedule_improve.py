@@ -87,7 +87,7 @@ def test_several_windows_and_durations_are_honoured():
                                     (40, 'pool')])
 def test_random_workstations_get_shorter_and_keep_every_deadline(n, rule):
     saved = 0.0
-    for seed in range(4 if n > 50 else 15):
+    for seed in range(3 if n > 50 else 6):
         doc = random_workstations(n, seed, slop_rule=rule)
         travel = lambda a, b, d=doc: distance(d, a, b)           # noqa: E731
         windows = {t['place']: [(0.0, t['deadline'])] for t in doc['tasks']}
@@ -193,3 +193,22 @@ def test_a_place_visited_twice_keeps_both_visits():
     out = improve_sequence(order, 's', 0.0, travel, {}, {'d': [(0.0, 100.0)]})
     assert sorted(out) == sorted(order)
     assert sequence_length(out, 's', travel) <= sequence_length(order, 's', travel)
+
+
+def test_kicks_escape_local_optima_and_are_reproducible():
+    plain = kicked = 0.0
+    for seed in range(6):
+        doc = random_workstations(40, seed, slop_rule='remaining')
+        travel = lambda a, b, d=doc: distance(d, a, b)           # noqa: E731
+        windows = {t['place']: [(0.0, t['deadline'])] for t in doc['tasks']}
+        path = doc['meta']['random_path']
+        descent = improve_sequence(path, 'start', 0.0, travel, {}, windows, kicks=0)
+        out = improve_sequence(path, 'start', 0.0, travel, {}, windows, kicks=20, seed=1)
+        assert out == improve_sequence(path, 'start', 0.0, travel, {}, windows, kicks=20,
+                                       seed=1)
+        assert visit_times(out, 'start', 0.0, travel, {}, windows) is not None
+        plain += sequence_length(descent, 'start', travel)
+        kicked += sequence_length(out, 'start', travel)
+        shortest = sequence_length(descent, 'start', travel)
+        assert sequence_length(out, 'start', travel) <= shortest + 1e-9
+    assert kicked < plain

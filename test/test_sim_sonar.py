@@ -5,6 +5,7 @@ import math
 import pytest
 from test_sim_worlds import block, open_floor, robot
 
+from bumpers_ros.sim.model import robot_model
 from bumpers_ros.sim.simulation import Collision, Simulation, SonarReading
 
 
@@ -73,16 +74,36 @@ def test_wall_beyond_d_max_rough_floor_echoes():
         assert all(r.range == m.d_max for r in readings if r.kind == 'none')
 
 
-@pytest.mark.parametrize('bearing_deg', [-9.0, -5.0, 0.0, 3.5, 9.0])
-def test_thin_post_inside_the_cone_is_seen(bearing_deg):
-    d = 2.45                                   # near D_max = 2.59 m, where the fan is sparsest
+def post_readings(bearing_deg: float, cfg, n: int = 3, near: float = None):
+    """Ping a 10 cm square post whose near face is ``near`` (default D_max - 5 cm) away."""
+    m = robot_model(cfg)
+    near = m.d_max - 0.05 if near is None else near
     b = math.radians(bearing_deg)
-    cx, cy = d * math.cos(b), d * math.sin(b)
+    cx, cy = (near + 0.05) * math.cos(b), (near + 0.05) * math.sin(b)
     post = block('post', cx - 0.05, cy - 0.05, cx + 0.05, cy + 0.05)
-    with Simulation(open_floor(walls=[post]), robot(), seed=3) as sim:
-        readings = pings(sim, 3)
-        assert all(r.kind == 'wall' and r.wall.startswith('post:') for r in readings)
-        assert all(d - 0.08 < r.true_distance < d for r in readings)
+    with Simulation(open_floor(walls=[post]), cfg, seed=3) as sim:
+        return pings(sim, n)
+
+
+def test_fan_is_dense_enough_for_a_10cm_post_at_d_max():
+    m = robot_model(robot())
+    spacing = m.d_max * 2 * m.sonar_half_angle / (m.sonar_rays - 1)     # arc between rays
+    assert spacing <= 0.05              # 4.5 cm at 2.59 m: at least two rays on a 10 cm post
+
+
+# between the rays of the default fan (1 deg apart), at the centre and at the cone's edge
+@pytest.mark.parametrize('bearing_deg', [-9.5, -5.5, 0.0, 0.5, 3.5, 9.5])
+def test_thin_post_inside_the_cone_is_seen(bearing_deg):
+    cfg = robot()
+    near = robot_model(cfg).d_max - 0.05
+    readings = post_readings(bearing_deg, cfg)
+    assert all(r.kind == 'wall' and r.wall.startswith('post:') for r in readings)
+    assert all(near - 0.01 < r.true_distance < near + 0.08 for r in readings)
+
+
+def test_a_sparse_fan_misses_the_post():
+    # the same post between the rays of a 5-ray fan (5 deg, 23 cm apart at D_max) goes unseen
+    assert all(r.kind == 'none' for r in post_readings(2.5, robot(sonar__rays=5)))
 
 
 def test_post_outside_the_cone_is_not_seen():

@@ -115,6 +115,9 @@ def test_bad_robot_entries_are_refused_by_name():
             model(**{key: value})
     with pytest.raises(RobotConfigError, match='drive.speeds: must rise'):
         model(drive__speeds={'slow': 0.3, 'medium': 0.2, 'fast': 0.4})
+    with pytest.raises(RobotConfigError, match=r'steering.kick_per_metre: unknown key '
+                       r'\(known: .*kick_per_m, lost_step_probability'):
+        model(steering__kick_per_metre=1.0)
     with pytest.raises(RobotConfigError, match='surfaces.carpet.coast_deceleration: missing'):
         model(surfaces__carpet={'floor_echo_probability': 0.5})
 
@@ -126,3 +129,23 @@ def test_floor_surface_unknown_to_the_robot_is_refused():
     world = open_floor('linoleum')
     with pytest.raises(MapError, match="surface 'linoleum' is not in the robot file"):
         Simulation(world, robot())
+
+
+def test_start_is_a_place_a_pose_or_the_maps_start():
+    import pytest
+    from bumpers_ros.sim.simulation import Simulation
+    from bumpers_ros.world.map import MapError, Pose2D
+    doc = {'robot_start': [0, 0, 0], 'places': {'dock': [2.0, 1.0, 1.5]},
+           'walls': [{'id': 'w', 'polygon': [[4, -1], [5, -1], [5, 1], [4, 1]]}]}
+    world = parse_map(doc, '<starts>')
+    for start, pose in ((None, (0, 0, 0)), ('dock', (2.0, 1.0, 1.5)), ('1,-0.5', (1, -0.5, 0)),
+                        ('1.5,0.5,-1', (1.5, 0.5, -1)), (Pose2D(-1, 0, 3.0), (-1, 0, 3.0))):
+        with Simulation(world, robot(), start=start) as sim:
+            assert tuple(sim.truth().pose) == pytest.approx(pose)
+            sim.run(1.0)
+            sim.reset()
+            assert tuple(sim.truth().pose) == pytest.approx(pose)
+    with pytest.raises(MapError, match="place 'lab'"):
+        Simulation(world, robot(), start='lab')
+    with pytest.raises(MapError, match=r'start: \(4.1, 0\) puts the robot body in a wall'):
+        Simulation(world, robot(), start='4.1,0')

@@ -34,6 +34,7 @@ def test_simulator_node_interface(nodes, ros):
                        uncertain_amounts='second_corridor=0.5', use_sim_time=True)
     truth = ros.collect(Odometry, '/sim/ground_truth')
     joints = ros.collect(JointState, '/robot/joint_states')
+    true_joints = ros.collect(JointState, '/sim/true_joint_states')
     clock = ros.collect(Clock, '/clock')
     sonar = ros.collect(Range, '/robot/sonar')
     events = ros.collect(String, '/bumpers/events')
@@ -50,18 +51,32 @@ def test_simulator_node_interface(nodes, ros):
     assert (start.x, start.y) == pytest.approx((3.0, 1.0))
     assert joints[-1].name == ['drive_wheel', 'steering', 'head']
 
-    # sim time runs at about real_time_factor and /clock is monotonic
-    t0, w0 = clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9, time.monotonic()
-    ros.spin_for(1.0)
-    t1, w1 = clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9, time.monotonic()
-    assert t1 > t0
-    assert 2.0 < (t1 - t0) / (w1 - w0) < 40.0, 'sim time does not follow real_time_factor 20'
+    # sim time follows real_time_factor: never faster than asked (the tick budget caps it);
+    # the lower bound is loose, because a loaded 2-core machine may starve the node for a while
+    def sim_time():
+        return clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9
+    stamps = [sim_time()]
+    t0, w0 = sim_time(), time.monotonic()
+    while time.monotonic() - w0 < 2.0:
+        ros.spin_for(0.1)
+        stamps.append(sim_time())
+    t1, w1 = sim_time(), time.monotonic()
+    assert stamps == sorted(stamps) and t1 > t0                  # /clock is monotonic
+    assert 1.0 < (t1 - t0) / (w1 - w0) < 40.0, 'sim time does not follow rtf 20'
 
     # commands move the robot; the encoder counts
     pub.publish(cmd(['drive_wheel', 'steering'], position=[0.0, 0.0], velocity=[FAST, 0.0]))
     assert ros.wait_for(lambda: truth[-1].pose.pose.position.x > start.x + 0.5, 10)
-    assert joints[-1].position[0] > 0.4
+    assert ros.wait_for(lambda: joints[-1].position[0] > 0.4, 5)
     pub.publish(cmd(['drive_wheel'], velocity=[0.0]))
+
+    # steering is open loop: commanding the left stop homes it, counter and wheel agree there
+    pub.publish(cmd(['steering'], position=[math.pi / 2]))
+    limit = math.radians(59.4)
+    assert ros.wait_for(lambda: true_joints and true_joints[-1].position[1] == pytest.approx(
+        limit) and joints[-1].position[1] == pytest.approx(limit), 5)
+    pub.publish(cmd(['steering'], position=[0.0]))
+    assert ros.wait_for(lambda: joints[-1].position[1] == 0.0, 5)
 
     # one ping on request
     n = len(sonar)
@@ -99,9 +114,11 @@ def test_simulator_node_interface(nodes, ros):
     bump = json.loads(bumps[-1].data)
     assert bump['schema'] == 'bumpers/event/1' and bump['kind'] == 'collision'
     assert bump['wall'].startswith('hall_south')
+    # the bump switched the drive off and the robot stays at the wall
+    assert ros.wait_for(lambda: joints[-1].velocity[0] == 0.0, 5)
     ros.spin_for(0.3)
     assert truth[-1].pose.pose.position.y == pytest.approx(0.2286, abs=0.02)
-    assert joints[-1].velocity[0] == 0.0                     # the bump switched the drive off
+    assert joints[-1].velocity[0] == 0.0
     assert proc.poll() is None
 
 

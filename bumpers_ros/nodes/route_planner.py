@@ -12,8 +12,10 @@ start with an empty frame id and a zero pose means the map's ``robot_start``; th
 ``tolerance`` lets an obstructed goal move that far to free space.
 
 Also publishes, latched: ``/map`` (nav_msgs/OccupancyGrid of the walls) and
-``/route_planner/regions`` (visualization_msgs/MarkerArray: cells coloured by region type,
-V-area borders, the last route). Parameters: the shared ``map`` and ``robot``, and
+``/route_planner/regions`` (visualization_msgs/MarkerArray: regions filled by type
+(TRIANGLE_LIST per type, ns ``regions_0F``..``regions_3F``), the region outlines
+(LINE_LIST ``region_outlines``), the V-area borders (LINE_LIST ``v_area_borders``) and
+the last route (LINE_STRIP ``route``)). Parameters: the shared ``map`` and ``robot``, and
 ``route_config`` (the settings file, default ``route_planner.yaml`` under config/).
 """
 
@@ -31,6 +33,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from bumpers_ros import paths
 from bumpers_ros.nodes.common import BumpersNode, event_payload, LATCHED, run, StartupError
 from bumpers_ros.payload import encode
+from bumpers_ros.route.outline import border_segments, label_boxes
 from bumpers_ros.route.planner import Route, ROUTE_SCHEMA, RoutePlanner, RouteRefusal
 from bumpers_ros.route.settings import load_settings, SettingsError
 from bumpers_ros.world import load_map, load_robot, MapError, RobotConfigError
@@ -38,7 +41,6 @@ from bumpers_ros.world import load_map, load_robot, MapError, RobotConfigError
 FRAME = 'map'
 TYPE_COLOURS = {'0F': (0.85, 0.2, 0.2), '1F': (0.95, 0.8, 0.2), '2F': (0.3, 0.75, 0.3),
                 '3F': (0.25, 0.45, 0.9)}
-MAX_REGION_POINTS = 60000       # cells drawn per region type (decimated beyond)
 
 
 class RoutePlannerNode(BumpersNode):
@@ -173,31 +175,39 @@ class RoutePlannerNode(BumpersNode):
         return msg
 
     def _region_markers(self):
+        """Regions filled by type, their outlines, the V-area borders (RViz, latched)."""
         model = self.planner.model
         r = model.raster
+        grid = (r.x0, r.y0, r.res)
         stamp = self.get_clock().now().to_msg()
         markers = []
-        types = np.array([reg.type.value for reg in model.regions])
-        cell_type = np.where(model.free, types[np.maximum(model.region_grid, 0)], '')
+        codes = {name: k for k, name in enumerate(TYPE_COLOURS)}
+        region_code = np.array([codes[reg.type.value] for reg in model.regions], dtype=np.int64)
+        type_grid = np.where(model.free, region_code[np.maximum(model.region_grid, 0)], -1)
+        lab, boxes = label_boxes(type_grid)
         for k, (name, rgb) in enumerate(TYPE_COLOURS.items()):
-            jj, ii = np.nonzero(cell_type == name)
-            step = max(1, int(math.ceil(jj.size / MAX_REGION_POINTS)))
-            mk = self._marker(k, f'regions_{name}', Marker.CUBE_LIST, stamp, rgb, 0.5)
-            mk.scale.x = mk.scale.y = float(r.res * math.sqrt(step))
-            mk.scale.z = 0.01
-            mk.points = [Point(x=float(r.x0 + (i + 0.5) * r.res),
-                               y=float(r.y0 + (j + 0.5) * r.res), z=0.0)
-                         for j, i in zip(jj[::step], ii[::step])]
+            mk = self._marker(k, f'regions_{name}', Marker.TRIANGLE_LIST, stamp, rgb, 0.35)
+            mk.scale.x = mk.scale.y = mk.scale.z = 1.0
+            b = boxes[lab == k]
+            x0, x1 = r.x0 + b[:, 2] * r.res, r.x0 + b[:, 3] * r.res
+            y0, y1 = r.y0 + b[:, 0] * r.res, r.y0 + b[:, 1] * r.res
+            corners = np.stack([x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1], axis=1)
+            mk.points = _points(corners.reshape(-1, 2), 0.0)
             markers.append(mk)
-        va = model.varea_grid
-        border = np.zeros(va.shape, dtype=bool)
-        border[:, :-1] |= (va[:, :-1] != va[:, 1:]) & model.free[:, :-1] & model.free[:, 1:]
-        border[:-1, :] |= (va[:-1, :] != va[1:, :]) & model.free[:-1, :] & model.free[1:, :]
-        jj, ii = np.nonzero(border)
-        mk = self._marker(10, 'v_area_borders', Marker.POINTS, stamp, (0.1, 0.1, 0.1), 0.9)
-        mk.scale.x = mk.scale.y = float(r.res)
-        mk.points = [Point(x=float(r.x0 + (i + 0.5) * r.res), y=float(r.y0 + (j + 0.5) * r.res),
-                           z=0.02) for j, i in zip(jj, ii)]
+        outline = []
+        for reg in model.regions:
+            for poly in getattr(reg.polygon, 'geoms', [reg.polygon]):
+                for ring in [poly.exterior, *poly.interiors]:
+                    c = np.asarray(ring.coords)
+                    outline.append(np.column_stack([c[:-1], c[1:]]))
+        mk = self._marker(8, 'region_outlines', Marker.LINE_LIST, stamp, (0.2, 0.2, 0.2), 0.8)
+        mk.scale.x = 0.02
+        mk.points = _points(np.vstack(outline).reshape(-1, 2), 0.01) if outline else []
+        markers.append(mk)
+        borders = border_segments(model.varea_grid, model.free, grid)
+        mk = self._marker(10, 'v_area_borders', Marker.LINE_LIST, stamp, (0.1, 0.1, 0.1), 0.9)
+        mk.scale.x = 0.03
+        mk.points = _points(borders.reshape(-1, 2), 0.02)
         markers.append(mk)
         return markers
 
@@ -217,6 +227,11 @@ class RoutePlannerNode(BumpersNode):
         mk.pose.orientation.w = 1.0
         mk.color = ColorRGBA(r=rgb[0], g=rgb[1], b=rgb[2], a=alpha)
         return mk
+
+
+def _points(xy: np.ndarray, z: float):
+    """Return geometry_msgs Points for an (n, 2) array."""
+    return [Point(x=x, y=y, z=z) for x, y in xy.astype(float).tolist()]
 
 
 def main(args=None):

@@ -69,15 +69,15 @@ def wall_tree(model: SpatialModel) -> STRtree:
 def route_through(model: SpatialModel, nodes: Sequence[int], points: Sequence[Point2],
                   allow_0f: bool) -> List[Point2]:
     """Build the route polyline from ``points[0]`` (start) to ``points[-1]`` (goal)."""
+    zero_f = model.vregion_is_0f()
     allowed = np.zeros(len(model.vregions), dtype=bool)
-    for n in nodes:
-        allowed[n] = True
+    allowed[list(nodes)] = True
     if not allow_0f:
-        for n in nodes:
-            allowed[n] = model.vregions[n].type.value != '0F' or n in (nodes[0], nodes[-1])
+        allowed &= ~zero_f
+        allowed[[nodes[0], nodes[-1]]] = True
     check = Checker(model, allowed)
     # relaxed: any V-region of a type the conduit allows (a corner of a neighbouring V-region)
-    loose = np.array([allow_0f or v.type.value != '0F' for v in model.vregions], dtype=bool)
+    loose = np.ones(len(model.vregions), dtype=bool) if allow_0f else ~zero_f
     relaxed = Checker(model, loose | allowed)
     start, goal = points[0], points[-1]
     centre = list(points[1:-1])
@@ -176,13 +176,12 @@ def grid_path(model: SpatialModel, p: Point2, q: Point2,
     b = model.nearest_free_cell(q[0], q[1], 4 * r.res)
     if a is None or b is None:
         return None
-    if allowed is not None:
-        vr = model.vregion_grid
-        rows = np.nonzero(allowed[np.maximum(vr, 0)] & (vr >= 0))
-        j0 = min(rows[0].min(), a[0], b[0]) if rows[0].size else min(a[0], b[0])
-        j1 = max(rows[0].max(), a[0], b[0]) + 1 if rows[0].size else max(a[0], b[0]) + 1
-        i0 = min(rows[1].min(), a[1], b[1]) if rows[1].size else min(a[1], b[1])
-        i1 = max(rows[1].max(), a[1], b[1]) + 1 if rows[1].size else max(a[1], b[1]) + 1
+    if allowed is not None:           # the window: the allowed V-regions' cell bounding boxes
+        boxes = model.vregion_boxes()[allowed]
+        j0 = int(min(boxes[:, 0].min(initial=a[0]), a[0], b[0]))
+        j1 = int(max(boxes[:, 1].max(initial=a[0] + 1), a[0] + 1, b[0] + 1))
+        i0 = int(min(boxes[:, 2].min(initial=a[1]), a[1], b[1]))
+        i1 = int(max(boxes[:, 3].max(initial=a[1] + 1), a[1] + 1, b[1] + 1))
     else:
         j0, j1, i0, i1 = 0, r.ny, 0, r.nx
     mask = model.safe[j0:j1, i0:i1].copy()

@@ -14,15 +14,16 @@ entered at a portal point; its cost encodes the five rules of section 2.5.1:
    search repeated with them (``weight_0f`` per metre) and the conduit flagged;
 5. end in 3F: each metre between the last 3F V-region and the goal costs ``end_not_3f``.
 
-A V-region narrower than ``narrow_width`` (its inscribed diameter) costs ``narrow_weight``
-extra per metre: a sliver along a wall cannot be followed by a robot that drifts (2.6.1).
-
-Rule 5 makes a label's cost depend on its history (the distance since the last 3F), so the
-labels reaching a V-region are kept unless another is at least as good in cost, tail and
-orientation (Pareto labels). Labels are ordered by cost plus the heuristic (the tail's cost
-is only charged when a route completes, since a later 3F V-region may still reset it); with
-``heuristic_weight`` 1 the heuristic is a lower bound and the first completed route popped
-is the cheapest.
+Rule 5 makes a route's cost depend on where its last 3F V-region lies. The search splits it
+into two phases (the classic trick for "cost of the final stretch"): in the *free* phase no
+end cost is charged; a route switches to the *tail* phase when it leaves a 3F V-region (or at
+the start) and from then on pays ``end_not_3f`` per metre. A route may reach the goal in the
+free phase only if the goal's V-region is 3F. The cheapest of all switch choices is exactly
+the rule-5 cost, so the search is a plain label-setting A* over states (V-region, oriented,
+phase), four per V-region, with no Pareto sets. As in any V-region graph search, a state's
+entry point is the portal of its best label. With ``heuristic_weight`` 1 the heuristic
+(straight-line distance times the cheapest rate) is a lower bound and the first completed
+route popped is the cheapest.
 """
 
 from dataclasses import dataclass
@@ -37,6 +38,7 @@ from bumpers_ros.route.spatial import SpatialModel
 
 Point2 = Tuple[float, float]
 ORIENTING = (RegionType.F2, RegionType.F3)
+ENTERING_MARGIN = 12.0   # entering-cost units settled past the start's (heuristic)
 
 
 @dataclass
@@ -55,10 +57,8 @@ class _Label:
     node: int
     point: Point2
     g: float
-    tail: float
-    oriented: bool
+    state: int                 # node * 4 + oriented * 2 + tail phase
     parent: Optional['_Label']
-    dead: bool = False
 
 
 def find_conduit(model: SpatialModel, start: Point2, goal: Point2, start_node: int,
@@ -97,6 +97,7 @@ def _graph(model: SpatialModel, w: SearchWeights):
 
 def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, goal_node: int,
             w: SearchWeights, allow_0f: bool) -> Optional[Conduit]:
+    """Run A* over (V-region, oriented, phase) states; None if the goal cannot be reached."""
     rate, orienting, is3f, is0f, links = _graph(model, w)
     h_rate = min(w.weight_1f, w.weight_2f, w.weight_3f) * w.heuristic_weight
     unoriented, end_rate = w.unoriented, w.end_not_3f
@@ -104,65 +105,104 @@ def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, g
     hypot, heappush, heappop = math.hypot, heapq.heappush, heapq.heappop
     tie = itertools.count()
     heap: List[tuple] = []
-    kept: Dict[int, List[_Label]] = {}
-    best_final = math.inf
+    inf = math.inf
+    best = [inf] * (4 * len(links))       # least cost per state
+    best_final = inf
+    goal_3f = is3f[goal_node]
+    entering, beyond = entering_bound(links, is0f, goal_node, start_node, allow_0f)
+    if beyond is None:
+        return None                # no chain of V-regions (of the allowed types) joins them
+    e_weight = w.heuristic_weight
 
-    def add(lab: _Label) -> None:
-        """Keep a label unless another at its V-region is as good in cost, tail, orientation."""
-        bucket = kept.get(lab.node)
-        if bucket is None:
-            kept[lab.node] = [lab]
-        else:
-            g, tail, oriented = lab.g, lab.tail, lab.oriented
-            for old in bucket:
-                if (old.g <= g + 1e-9 and old.tail <= tail + 1e-9
-                        and (old.oriented or not oriented)):
-                    return
-            alive = []
-            for old in bucket:
-                if g <= old.g and tail <= old.tail and (oriented or not old.oriented):
-                    old.dead = True
-                else:
-                    alive.append(old)
-            alive.append(lab)
-            kept[lab.node] = alive
-        px, py = lab.point
-        # the tail may still be reset by a later 3F V-region: it is not part of f
-        heappush(heap, (lab.g + h_rate * hypot(px - gx, py - gy), next(tie), lab, False))
+    def push(node: int, point: Point2, g: float, oriented: int, tail: int, parent) -> None:
+        state = node * 4 + oriented * 2 + tail
+        if g >= best[state]:
+            return
+        if not oriented and g >= best[state + 2]:
+            return                 # the oriented twin is as cheap: it dominates
+        if tail and is3f[node] and g >= best[state - 1]:
+            return                 # in 3F the free twin can still do all the tail one can
+        best[state] = g
+        e = entering[node]
+        h = h_rate * hypot(point[0] - gx, point[1] - gy) + e_weight * (beyond if e < 0 else e)
+        heappush(heap, (g + h, next(tie), _Label(node, point, g, state, parent), False))
 
-    add(_Label(start_node, start, 0.0, 0.0, False, None))
+    push(start_node, start, 0.0, 0, 0, None)
+    push(start_node, start, 0.0, 0, 1, None)
     expansions = 0
     while heap:
         f, _, lab, final = heappop(heap)
         if final:
             return _conduit(lab, goal, f, expansions)
-        if lab.dead or f >= best_final:
+        if f >= best_final or lab.g > best[lab.state]:
+            continue
+        if lab.state & 1 and is3f[lab.node] and lab.g >= best[lab.state - 1]:
             continue
         expansions += 1
         if expansions > w.max_expansions:
             return None
         n = lab.node
         px, py = lab.point
-        per_metre = rate[n] + (0.0 if lab.oriented or orienting[n] else unoriented)
-        reset = is3f[n]
-        oriented = lab.oriented or orienting[n]
-        if n == goal_node:
+        was_oriented, tail = (lab.state >> 1) & 1, lab.state & 1
+        per_metre = rate[n] + (0.0 if was_oriented or orienting[n] else unoriented)
+        oriented = 1 if (was_oriented or orienting[n]) else 0
+        # the leg inside a 3F V-region is never part of the final stretch (rule 5 resets)
+        leg_rate = per_metre + (end_rate if tail and not is3f[n] else 0.0)
+        if n == goal_node and (tail or goal_3f):
             d = hypot(gx - px, gy - py)
-            g = lab.g + d * per_metre
-            tail = 0.0 if reset else lab.tail + d
-            total = g + end_rate * tail
+            total = lab.g + d * (per_metre if goal_3f else leg_rate)
             if total < best_final:
                 best_final = total
                 heappush(heap, (total, next(tie), lab, True))
+        switch = not tail and is3f[n]          # leaving a 3F V-region: the tail may begin
         for nb, point, enter in links[n]:
             if is0f[nb] and not allow_0f and nb != goal_node:
                 continue
             d = hypot(point[0] - px, point[1] - py)
-            g = lab.g + d * per_metre + enter
+            g = lab.g + d * leg_rate + enter
             if g >= best_final:
                 continue
-            add(_Label(nb, point, g, 0.0 if reset else lab.tail + d, oriented, lab))
+            push(nb, point, g, oriented, tail, lab)
+            if switch:
+                push(nb, point, g, oriented, 1, lab)
     return None
+
+
+def entering_bound(links, is0f, goal_node: int, start_node: int, allow_0f: bool,
+                   margin: float = ENTERING_MARGIN) -> Tuple[List[float], Optional[float]]:
+    """Least sum of V-region entering costs from V-regions to the goal's (Dijkstra).
+
+    Every route pays its distance (at least the straight line times the cheapest rate) plus
+    the entering costs of rule 2, so the two lower bounds add up to an admissible heuristic
+    that is far tighter than distance alone where V-regions are small (crowded 3F floors).
+    The Dijkstra stops ``margin`` past the start's value; V-regions it did not settle (-1 in
+    the list) cost at least the returned ``beyond`` (None: the start cannot be reached at
+    all, which the V-regions the search may not enter make known before any search).
+    """
+    inf = math.inf
+    done = [-1.0] * len(links)
+    dist = [inf] * len(links)
+    dist[goal_node] = 0.0
+    heap = [(0.0, goal_node)]
+    heappush, heappop = heapq.heappush, heapq.heappop
+    stop = inf
+    while heap:
+        d, n = heappop(heap)
+        if done[n] >= 0.0:
+            continue
+        if d > stop:
+            return done, d
+        done[n] = d
+        if n == start_node:
+            stop = d + margin
+        if is0f[n] and not allow_0f and n != goal_node:
+            continue               # not entered by the search: nothing is reached through it
+        for nb, _, enter in links[n]:
+            nd = d + enter         # entering n from nb costs the same as entering nb from n
+            if nd < dist[nb]:
+                dist[nb] = nd
+                heappush(heap, (nd, nb))
+    return done, (inf if done[start_node] >= 0.0 else None)
 
 
 def _conduit(lab: _Label, goal: Point2, cost: float, expansions: int) -> Conduit:

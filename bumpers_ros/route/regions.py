@@ -17,9 +17,10 @@ Consecutive collinear edges of one wall count as one line (see :mod:`raster`).
 from dataclasses import dataclass, field
 import enum
 import math
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
+from shapely.geometry.base import BaseGeometry
 
 from bumpers_ros.route.raster import Line
 
@@ -46,7 +47,11 @@ class TypingRules:
 
 @dataclass
 class Region:
-    """One region: its cells' label (the lines in range), type, size and width."""
+    """One region (section 2.3): its label (the lines in range), type, walls, outline, width.
+
+    ``lines`` are indices into the model's straight lines, ``walls`` the map wall ids they
+    belong to; ``polygon`` is the exact outline of the region's cells (shapely, metres).
+    """
 
     id: int
     type: RegionType
@@ -56,6 +61,8 @@ class Region:
     width: float = 0.0
     centroid: Tuple[float, float] = (0.0, 0.0)
     v_regions: List[int] = field(default_factory=list)
+    walls: Tuple[str, ...] = ()
+    polygon: Optional[BaseGeometry] = None
 
 
 def classify(lines: Sequence[Line], point: Tuple[float, float], d_max: float,

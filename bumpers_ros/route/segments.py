@@ -117,11 +117,22 @@ class Segment:
             'length': round(self.length, 4), 'min_length': round(self.min_length, 4),
             'max_length': round(self.max_length, 4),
             'entry': self.entry.as_dict(), 'exit': self.exit.as_dict(),
-            'landmark': self.landmark,
+            'landmark': plain(self.landmark),
             'openings': {k: [o.as_dict() for o in v] for k, v in self.openings.items()},
             'v_areas': self.v_areas,
             'path': [[round(x, 4), round(y, 4)] for x, y in self.path],
         }
+
+
+def plain(value):
+    """Return ``value`` with numpy scalars turned into Python numbers (a JSON-ready payload)."""
+    if isinstance(value, dict):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
 
 
 class _Polyline:

@@ -17,10 +17,11 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
-from shapely.geometry import box, LineString
-from shapely.ops import unary_union
+from shapely.geometry import LineString
+from shapely.geometry.base import BaseGeometry
 
 from bumpers_ros.route.components import label_components, neighbour_pairs
+from bumpers_ros.route.outline import label_polygons
 from bumpers_ros.route.raster import build_raster, Line, Raster, straight_lines
 from bumpers_ros.route.regions import classify, line_ends, Region, RegionType, TypingRules
 from bumpers_ros.world.map import Map
@@ -50,6 +51,7 @@ class VRegion:
     centroid: Point2
     width: float = 0.0
     neighbours: Dict[int, Portal] = field(default_factory=dict)
+    polygon: Optional[BaseGeometry] = None     # exact outline of its cells (metres)
 
 
 @dataclass
@@ -105,24 +107,29 @@ class SpatialModel:
         j, i = self.cell(x, y)
         return int(self.vregion_grid[j, i]) if j >= 0 else -1
 
-    def region_polygon(self, region_id: int):
-        """Return the region's outline as a shapely geometry (union of its cells' row runs)."""
-        return self._polygon(self.region_grid == region_id)
+    def region_polygon(self, region_id: int) -> BaseGeometry:
+        """Return the region's outline (kept from preprocessing)."""
+        return self.regions[region_id].polygon
 
-    def vregion_polygon(self, vregion_id: int):
-        """Return the V-region's outline as a shapely geometry."""
-        return self._polygon(self.vregion_grid == vregion_id)
+    def vregion_polygon(self, vregion_id: int) -> BaseGeometry:
+        """Return the V-region's outline (kept from preprocessing)."""
+        return self.vregions[vregion_id].polygon
 
-    def _polygon(self, mask: np.ndarray):
-        r = self.raster
-        boxes = []
-        for j in np.nonzero(mask.any(axis=1))[0]:
-            row = np.concatenate([[False], mask[j], [False]]).astype(np.int8)
-            edges = np.nonzero(np.diff(row))[0]
-            for s, e in zip(edges[::2], edges[1::2]):
-                boxes.append(box(r.x0 + s * r.res, r.y0 + j * r.res,
-                                 r.x0 + e * r.res, r.y0 + (j + 1) * r.res))
-        return unary_union(boxes)
+    def vregion_is_0f(self) -> np.ndarray:
+        """Return a bool per V-region: is it 0F (cached; the query path needs it often)."""
+        cached = self.__dict__.get('_is_0f')
+        if cached is None:
+            cached = np.array([v.type is RegionType.F0 for v in self.vregions], dtype=bool)
+            self.__dict__['_is_0f'] = cached
+        return cached
+
+    def vregion_boxes(self) -> np.ndarray:
+        """Return (n, 4) cell bounding boxes [j0, j1, i0, i1) of the V-regions (cached)."""
+        cached = self.__dict__.get('_boxes')
+        if cached is None:
+            cached = label_bounds(self.vregion_grid, len(self.vregions))
+            self.__dict__['_boxes'] = cached
+        return cached
 
     def summary(self) -> Dict[str, int]:
         """Count lines, cells, regions by type, V-areas and V-regions (logs, benchmarks)."""
@@ -170,6 +177,12 @@ def build_model(m: Map, radius: float, d_max: float, res: float,
                 for k in range(n_vr)]
     for vr in vregions:
         regions[vr.region].v_regions.append(vr.id)
+    grid = (r.x0, r.y0, r.res)
+    for reg, poly in zip(regions, label_polygons(region_grid, n_regions, grid)):
+        reg.polygon = poly
+        reg.walls = tuple(dict.fromkeys(lines[k].wall_id for k in reg.lines))
+    for vr, poly in zip(vregions, label_polygons(vregion_grid, n_vr, grid)):
+        vr.polygon = poly
     zero_f = free & (r.count == 0)
     depth = middle_depth(varea_grid, free, zero_f, int(math.ceil(0.5 * d_max / res)))
     for p in _portals(r, vregion_grid, free, safe, depth):
@@ -178,6 +191,20 @@ def build_model(m: Map, radius: float, d_max: float, res: float,
     return SpatialModel(m, radius, d_max, lines, r, free, safe, region_grid, varea_grid,
                         vregion_grid, regions, [int(v) for v in varea_line], vregions, component,
                         depth, _ridges(r, vregion_grid, free, depth, n_vr))
+
+
+def label_bounds(grid: np.ndarray, n: int) -> np.ndarray:
+    """Return (n, 4) bounding boxes [j0, j1, i0, i1) of the labels 0..n-1 of a grid."""
+    jj, ii = np.nonzero(grid >= 0)
+    lab = grid[jj, ii]
+    out = np.empty((n, 4), dtype=np.int64)
+    out[:, 0] = out[:, 2] = np.iinfo(np.int64).max
+    out[:, 1] = out[:, 3] = 0
+    np.minimum.at(out[:, 0], lab, jj)
+    np.maximum.at(out[:, 1], lab, jj + 1)
+    np.minimum.at(out[:, 2], lab, ii)
+    np.maximum.at(out[:, 3], lab, ii + 1)
+    return out
 
 
 def absorb_slivers(grid: np.ndarray, valid: np.ndarray, n: int, min_cells: int

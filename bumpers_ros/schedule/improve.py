@@ -10,7 +10,11 @@ for a run of visits entered at time ``t`` the run is feasible iff ``t <= latest`
 left at ``max(t, earliest) + duration``; summaries concatenate, so the reversed run of a 2-opt
 move and the shifted run of an Or-opt move grow by one visit per step (lexicographic search).
 A visit with several windows is held, for one pass, to the window its current start time
-lies in; any order that meets those windows meets the original ones.
+lies in; any order that meets those windows meets the original ones. After a pass only the
+neighbourhoods of the visits next to a change are scanned again (don't-look bits).
+
+Once no move helps, a few seeded kicks (iterated local search): up to three random
+window-keeping moves of short runs, a descent around them, kept only if the tour got shorter.
 
 Semantics (the scheduler's itinerary uses the same ones): travel from place ``a`` to ``b``
 takes ``travel(a, b)``; a visit starts at the earliest time in one of its windows that is no
@@ -20,6 +24,7 @@ visit. A place without windows (missing or empty entry) may be visited at any ti
 """
 
 import math
+import random
 from typing import Callable, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
@@ -30,6 +35,9 @@ Summary = Tuple[float, float, float, bool]   # duration, earliest, latest, feasi
 DEFAULT_MAX_PASSES = 10
 _EPS = 1e-9
 _OR_OPT_SIZES = (1, 2, 3)
+DEFAULT_KICKS = 20        # perturb-and-descend rounds after the first descent
+KICK_MOVES = 3            # random window-keeping Or-opt moves per kick
+KICK_TRIES = 30           # random moves tried per kick
 
 
 def visit_times(sequence: Sequence[str], start: str, start_time: float,
@@ -63,11 +71,14 @@ def sequence_length(sequence: Sequence[str], start: str,
 def improve_sequence(sequence: List[str], start: str, start_time: float,
                      travel: Callable[[str, str], float], duration: Mapping[str, float],
                      windows: Mapping[str, Sequence[Window]], *, must_finish: bool = False,
-                     max_passes: int = DEFAULT_MAX_PASSES) -> List[str]:
+                     max_passes: int = DEFAULT_MAX_PASSES, kicks: int = DEFAULT_KICKS,
+                     seed: int = 0) -> List[str]:
     """Return a visiting order of the same places, no longer, that still meets every window.
 
     Bounded work: each pass tries O(n^2) 2-opt and O(n^2) Or-opt moves; at most
-    ``max_passes`` passes. An order that already misses a window is returned unchanged.
+    ``max_passes`` passes per descent, then ``kicks`` perturb-and-descend rounds drawn from
+    ``random.Random(seed)`` (so the result is reproducible). An order that already misses a
+    window is returned unchanged.
     """
     order = list(sequence)
     if len(order) < 2:
@@ -82,31 +93,76 @@ def improve_sequence(sequence: List[str], start: str, start_time: float,
     visited = set(order)
     matrix = np.array([[0.0 if a == b else travel(a, b) if b in visited else math.inf
                         for b in keys] for a in keys], dtype=float)
+    mrows = matrix.tolist()
     # Route of visit ids: 0 is the start, visit v (1..n) is order[v - 1]; place[v] its key.
     place = [index[start]] + [index[p] for p in order]
     dur = [0.0] + [float(duration.get(p, 0.0)) for p in order]
     route = list(range(len(place)))
-    for _ in range(max(0, max_passes)):
-        names = [order[v - 1] for v in route[1:]]
-        times = visit_times(names, start, start_time, travel, duration, windows, **kwargs)
-        if times is None:          # cannot happen: every accepted move was checked
-            break
-        nodes: List[Summary] = [(0.0, start_time, start_time, True)] + [None] * len(order)
-        for v, name, begin in zip(route[1:], names, times):
-            lo, hi = _window_holding(begin, dur[v], windows.get(name) or (), must_finish)
-            nodes[v] = (dur[v], lo, hi, lo <= hi)
-        search = _LocalSearch(route, place, nodes, matrix, start_time)
-        changed = search.two_opt()
-        changed = search.or_opt() or changed
-        route = search.route
-        if not changed:
-            break
+
+    def descend(route: List[int], active: Optional[set] = None) -> List[int]:
+        for _ in range(max(0, max_passes)):
+            names = [order[v - 1] for v in route[1:]]
+            times = visit_times(names, start, start_time, travel, duration, windows, **kwargs)
+            if times is None:      # cannot happen: every accepted move was checked
+                break
+            nodes: List[Summary] = [(0.0, start_time, start_time, True)] + [None] * len(order)
+            for v, name, begin in zip(route[1:], names, times):
+                lo, hi = _window_holding(begin, dur[v], windows.get(name) or (), must_finish)
+                nodes[v] = (dur[v], lo, hi, lo <= hi)
+            search = _LocalSearch(route, place, nodes, matrix, mrows, start_time, active)
+            search.two_opt()
+            search.or_opt()
+            route, active = search.route, search.touched
+            if not active:
+                break
+        return route
+
+    def length(route: List[int]) -> float:
+        return float(sum(matrix[place[u], place[v]] for u, v in zip(route, route[1:])))
+
+    route = descend(route)
+    best = length(route)
+    rng = random.Random(seed)
+    for _ in range(kicks):
+        kicked = _kick(route, rng, order, start, start_time, travel, duration, windows, kwargs)
+        if kicked is None:
+            continue
+        trial = descend(*kicked)
+        size = length(trial)
+        if size < best - _EPS:
+            route, best = trial, size
     result = [order[v - 1] for v in route[1:]]
     if (sequence_length(result, start, travel) > before
             or visit_times(result, start, start_time, travel, duration, windows,
                            **kwargs) is None):
         return order               # rounding disagreed with the summaries: keep the input
     return result
+
+
+def _kick(route, rng, order, start, start_time, travel, duration, windows, kwargs):
+    """Perturb a route by up to three random window-keeping moves of short runs.
+
+    Returns the new route and the visits next to the changes (where the descent looks), or
+    None if no random move kept the windows.
+    """
+    route, touched = list(route), set()
+    n = len(route) - 1
+    done = 0
+    for _ in range(KICK_TRIES):
+        size = rng.randint(1, min(3, n))
+        f = rng.randint(1, n - size + 1)
+        run = route[f:f + size]
+        rest = route[:f] + route[f + size:]
+        at = rng.randint(1, len(rest))
+        trial = rest[:at] + run + rest[at:]
+        names = [order[v - 1] for v in trial[1:]]
+        if visit_times(names, start, start_time, travel, duration, windows, **kwargs):
+            touched.update(route[max(f - 1, 1):f + size + 1])
+            touched.update(trial[max(at - 1, 1):at + size + 1])
+            route, done = trial, done + 1
+            if done == KICK_MOVES:
+                break
+    return (route, touched) if done else None
 
 
 def _earliest_start(arrival: float, length: float, windows: Sequence[Window],
@@ -152,11 +208,26 @@ class _LocalSearch:
     """
 
     def __init__(self, route: List[int], place: List[int], nodes: List[Summary],
-                 matrix: np.ndarray, start_time: float):
+                 matrix: np.ndarray, mrows: List[List[float]], start_time: float,
+                 active: Optional[set] = None):
         self.route, self.place, self.nodes, self.matrix = route, place, nodes, matrix
-        self.mrows = matrix.tolist()
+        self.mrows = mrows
         self.start_time = start_time
+        self.active = active            # visits whose neighbourhood is scanned (None: all)
+        self.touched: set = set()       # visits next to a change: the next pass's active set
         self._refresh()
+
+    def _starts(self, lo: int, hi: int, before: int, after: int) -> List[int]:
+        """Positions in lo..hi within ``before``/``after`` of an active visit (all if None)."""
+        if self.active is None:
+            return list(range(lo, hi + 1))
+        where = [k for k, v in enumerate(self.route) if v in self.active]
+        return sorted({i for k in where for i in range(k - before, k + after + 1)
+                       if lo <= i <= hi})
+
+    def _touch(self, lo: int, hi: int) -> None:
+        r = self.route
+        self.touched.update(r[max(lo, 1):min(hi, len(r) - 1) + 1])
 
     def _refresh(self, lo: int = 1, hi: Optional[int] = None) -> None:
         """Update per-position data after a move that changed positions ``lo..hi``.
@@ -215,7 +286,7 @@ class _LocalSearch:
         changed = False
         last = len(self.route) - 1
         t0 = self.start_time
-        for i in range(1, last):
+        for i in self._starts(1, last - 1, 0, 1):
             at, sm, m, M = self.at, self.sm, self.mrows, self.matrix
             a, p_i = at[i - 1], at[i]
             js = np.arange(i + 1, last + 1)
@@ -254,6 +325,8 @@ class _LocalSearch:
                 r = self.route
                 self.route = r[:i] + r[i:best_j + 1][::-1] + r[best_j + 1:]
                 self._refresh(i, best_j)
+                self._touch(i - 1, i + 1)
+                self._touch(best_j - 1, best_j + 1)
                 changed = True
         return changed
 
@@ -261,11 +334,9 @@ class _LocalSearch:
         """Move runs of one to three visits elsewhere where that shortens and keeps windows."""
         changed = False
         for size in _OR_OPT_SIZES:
-            i = 1
-            while i + size - 1 <= len(self.route) - 1:
+            for i in self._starts(1, len(self.route) - size, size, 1):
                 if self._move_run(i, size):
                     changed = True
-                i += 1
         return changed
 
     def _move_run(self, i: int, size: int) -> bool:
@@ -341,8 +412,12 @@ class _LocalSearch:
             j = best_at
             self.route = r[:f] + r[g + 1:j + 1] + moved + r[j + 1:]
             self._refresh(f, j)
+            self._touch(f - 1, f)
+            self._touch(j - size, j + 1)
         else:
             j = -best_at
             self.route = r[:j] + moved + r[j:f] + r[g + 1:]
             self._refresh(j, g)
+            self._touch(j - 1, j + size)
+            self._touch(g, g + 1)
         return True

@@ -12,6 +12,9 @@ import numpy as np
 from bumpers_ros.sim.model import RobotModel
 
 
+KNOCK_MARGIN = 1e-3     # fraction of the drift bound kept free (the step's midpoint heading)
+
+
 def coast_distance(speed: float, deceleration: float) -> float:
     """Distance the robot rolls after drive-off from ``speed`` (2.2.1): v^2 / (2 a)."""
     return speed * speed / (2.0 * deceleration)
@@ -110,9 +113,12 @@ class SteeringStepper:
     """Open-loop steering stepper whose counter and true wheel angle part ways (2.2.1).
 
     Positions are in steps from the left stop (where a limit switch zeroes the counter);
-    straight ahead is ``max_steps``. A pulse is lost with ``lost_step_probability``; while the
-    robot rolls, its own torques turn the wheel without a pulse (``spurious_*``). Commanding
-    the left stop homes the wheel: it is pulsed left until the switch closes.
+    straight ahead is ``max_steps``. A pulse is lost with ``lost_step_probability``. While the
+    robot rolls, its own torques turn the wheel without a pulse in two ways: lasting steps
+    (``spurious_*``, growing with the wheel angle, mostly back toward straight) and knocks
+    (``kick_*``, at any angle): one step aside for ``kick_length`` metres, then the holding
+    torque pulls the wheel back. The counter sees neither. Commanding the left stop homes the
+    wheel: it is pulsed left until the limit switch closes and zeroes the counter.
     """
 
     model: RobotModel
@@ -124,7 +130,11 @@ class SteeringStepper:
     pulses: int = 0
     lost: int = 0
     spurious: int = 0
-    blocked: int = 0              # pulses that met a hard stop
+    blocked: int = 0              # steps that met a hard stop
+    kicks: int = 0                # knocks so far
+    kick: int = 0                 # steps the wheel is knocked aside now (-1, 0, +1)
+    kick_left: float = 0.0        # metres of roll until the knock is pulled back
+    homings: int = 0              # times the limit switch zeroed the counter
     _centre: int = field(init=False)
 
     def __post_init__(self):
@@ -142,13 +152,19 @@ class SteeringStepper:
 
     @property
     def true_angle(self) -> float:
-        """The wheel's real angle (rad)."""
+        """The wheel's real angle (rad), a knock included."""
         return self.angle_of(self.true)
+
+    @property
+    def held_angle(self) -> float:
+        """The angle the wheel would have without the knock it is under (rad)."""
+        return self.angle_of(self.true - self.kick)
 
     def zero(self) -> None:
         """Straight ahead with the counter in step (a reset: the wheel homed and centred)."""
         self.counter = self.true = self.target = self._centre
         self.homing, self.pending = False, 0.0
+        self.kick, self.kick_left = 0, 0.0
 
     def command(self, angle: float) -> None:
         """Aim the wheel at ``angle`` (rad, left positive); the left stop or beyond homes it."""
@@ -162,8 +178,11 @@ class SteeringStepper:
             self.blocked += 1
         self.true = moved
         if self.true == 0:
+            if self.counter != 0 or self.homing:
+                self.homings += 1
             self.counter = 0          # the left limit switch zeroes the counter
             self.homing = False
+            self.kick, self.kick_left = 0, 0.0    # against the stop nothing is held aside
 
     def update(self, dt: float, ds: float, rng: np.random.Generator) -> None:
         """Pulse toward the target for ``dt``; add unpulsed steps for ``ds`` metres rolled."""
@@ -183,16 +202,31 @@ class SteeringStepper:
             if not (self.homing or self.counter != self.target):
                 self.pending = 0.0
         if ds:
-            rate = m.spurious_base_per_m + m.spurious_steps_per_m * (
-                abs(self.true - self._centre) / self._centre)
-            if rate > 0:
-                for _ in range(rng.poisson(rate * abs(ds))):
-                    toward = rng.random() < m.spurious_toward_center
-                    side = 1 if self.true < self._centre else -1
-                    if self.true == self._centre:
-                        side = 1 if rng.random() < 0.5 else -1
-                    self.spurious += 1
-                    self._move_true(side if toward else -side)
+            self._roll(abs(ds), rng)
+
+    def _roll(self, ds: float, rng: np.random.Generator) -> None:
+        """Unpulsed steps for ``ds`` metres rolled: lasting ones, then knocks (2.2.1)."""
+        m = self.model
+        if self.kick:
+            self.kick_left -= ds
+            if self.kick_left <= 0.0:            # the holding torque pulls the wheel back
+                direction, self.kick, self.kick_left = -self.kick, 0, 0.0
+                self._move_true(direction)
+        off = abs(self.true - self.kick - self._centre)
+        rate = m.spurious_steps_per_m * off / self._centre
+        if rate > 0:
+            for _ in range(rng.poisson(rate * ds)):
+                toward = rng.random() < m.spurious_toward_center
+                side = 1 if self.true - self.kick < self._centre else -1
+                self.spurious += 1
+                self._move_true(side if toward else -side)
+        if m.kick_per_m and not self.kick and rng.random() < -math.expm1(-m.kick_per_m * ds):
+            direction = 1 if rng.random() < 0.5 else -1
+            before = self.true
+            self._move_true(direction)
+            if self.true != before:
+                self.kicks += 1
+                self.kick, self.kick_left = direction, m.kick_length
 
 
 @dataclass
@@ -201,22 +235,36 @@ class Drift:
 
     The true heading carries an error psi = asin(bound(speed) * tanh(bias + z)): ``bias`` is
     drawn once per run (a bias in the steering, an uneven floor), ``z`` is an
-    Ornstein-Uhlenbeck walk in distance travelled. So the sideways deviation per distance never
-    exceeds the bound of Figure 2.16, and errors keep their direction over metres.
+    Ornstein-Uhlenbeck walk in distance travelled. Every steering command (and a placement)
+    starts a new course; knocks of the steering wheel turn the robot too, and the caller passes
+    the heading they have cost since (``knocked``). psi is kept so that the heading error since
+    the course began, psi - ref + knocked, stays inside asin(bound): the sideways deviation per
+    distance of any straight run never exceeds the bound of Figure 2.16, and errors keep their
+    direction over metres.
     """
 
     model: RobotModel
     bias: float = 0.0
     z: float = 0.0
     psi: float = 0.0
+    ref: float = 0.0              # psi when the current course began
+
+    def new_course(self) -> None:
+        """Start a new course (a steering command, a placement): drift is measured from now."""
+        self.ref = self.psi
 
     @classmethod
     def draw(cls, model: RobotModel, rng: np.random.Generator) -> 'Drift':
         """Draw this run's drift trend."""
         return cls(model, bias=model.drift_bias_sd * rng.standard_normal())
 
-    def update(self, ds: float, speed_class: float, rng: np.random.Generator) -> float:
-        """Advance the drift by ``ds`` metres of travel; return the change of heading error."""
+    def update(self, ds: float, speed_class: float, rng: np.random.Generator,
+               knocked: float = 0.0) -> float:
+        """Advance the drift by ``ds`` metres of travel; return the change of heading error.
+
+        ``knocked`` is the heading error (rad) the steering's knocks have added since the
+        course began (their side-slip included).
+        """
         ds = abs(ds)
         if ds == 0.0:
             return 0.0
@@ -226,8 +274,11 @@ class Drift:
             length = m.drift_correlation_length
             sd = m.drift_walk_sd * math.sqrt(0.5 * length * (1 - decay * decay))
             self.z = self.z * decay + sd * rng.standard_normal()
-        goal = math.asin(lateral_drift_bound(m, speed_class) * math.tanh(self.bias + self.z))
+        bound = lateral_drift_bound(m, speed_class)
+        goal = math.asin(bound * math.tanh(self.bias + self.z))
         new = self.psi + (goal - self.psi) * min(1.0, ds / m.drift_settle_length)
+        limit = math.asin(bound) * (1.0 - KNOCK_MARGIN)
+        new = min(max(new, self.ref - limit - knocked), self.ref + limit - knocked)
         change, self.psi = new - self.psi, new
         return change
 
@@ -236,8 +287,9 @@ class Drift:
 class Head:
     """Sensor head: turns at a finite rate; its counter is right to a small error (2.2.1).
 
-    Each move ends with the true angle ``error_sd`` off the counter, growing over the move;
-    turning to the left hard stop homes it exactly.
+    Each move ends with the true angle off the counter by a fresh error (sd ``error_sd``) plus
+    the slipped steps accumulated since the last homing (a walk of sd ``slip_sd`` a move: the
+    head is an open-loop stepper too); turning to the left hard stop homes it exactly.
     """
 
     model: RobotModel
@@ -245,6 +297,7 @@ class Head:
     target: float = 0.0
     speed: float = 0.0
     error: float = 0.0
+    slipped: float = 0.0          # accumulated slip since the last homing (rad)
     _from_error: float = 0.0
     _to_error: float = 0.0
     _span: float = 0.0
@@ -261,7 +314,7 @@ class Head:
 
     def zero(self) -> None:
         """Straight ahead, counter exact (a reset)."""
-        self.counter = self.target = self.error = 0.0
+        self.counter = self.target = self.error = self.slipped = 0.0
         self._from_error = self._to_error = self._span = 0.0
 
     def command(self, angle: float, speed: float, rng: np.random.Generator) -> None:
@@ -271,7 +324,12 @@ class Head:
         self.speed = m.head_rate if speed <= 0 else min(speed, m.head_rate)
         self._from_error = self.error
         homes = self.target >= m.head_limit
-        self._to_error = 0.0 if homes else m.head_error_sd * rng.standard_normal()
+        if homes:
+            self.slipped = self._to_error = 0.0
+        else:
+            if m.head_slip_sd:
+                self.slipped += m.head_slip_sd * rng.standard_normal()
+            self._to_error = self.slipped + m.head_error_sd * rng.standard_normal()
         self._span = abs(self.target - self.counter)
         if self._span == 0.0:
             self.error = self._to_error

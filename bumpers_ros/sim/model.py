@@ -37,7 +37,8 @@ class RobotModel:
     steer_pulse_rate: float                      # pulses per second
     lost_step_probability: float
     spurious_steps_per_m: float
-    spurious_base_per_m: float
+    kick_per_m: float
+    kick_length: float
     spurious_toward_center: float
     drift_bounds: Tuple[float, float, float]     # lateral drift per distance at slow/medium/fast
     drift_bias_sd: float
@@ -47,6 +48,7 @@ class RobotModel:
     head_limit: float                            # rad either side of straight ahead
     head_rate: float                             # rad/s
     head_error_sd: float                         # rad
+    head_slip_sd: float                          # rad per move, accumulating until homing
     sonar_height: float
     sonar_half_angle: float                      # phi (rad)
     sonar_min_range: float
@@ -78,7 +80,10 @@ def robot_model(cfg: RobotConfig) -> RobotModel:
     data = cfg.as_dict()
     src = cfg.source
 
+    read = {'body.radius'}
+
     def num(entry: str, low: float = 0.0, high: float = math.inf, strict: bool = False):
+        read.add(entry)
         node = data
         for key in entry.split('.'):
             if not isinstance(node, dict) or key not in node:
@@ -113,7 +118,7 @@ def robot_model(cfg: RobotConfig) -> RobotModel:
     rays = num('sonar.rays', 2.0, 1000.0)
     if rays != int(rays):
         raise RobotConfigError(src, 'sonar.rays', f'{rays!r} must be a whole number')
-    return RobotModel(
+    model = RobotModel(
         radius=cfg.radius,
         height=num('body.height', 0.0, strict=True),
         wheelbase=num('body.wheelbase', 0.0, strict=True),
@@ -127,7 +132,8 @@ def robot_model(cfg: RobotConfig) -> RobotModel:
         steer_pulse_rate=num('steering.rate_deg', 0.0, strict=True) / math.degrees(step),
         lost_step_probability=num('steering.lost_step_probability', 0.0, 1.0),
         spurious_steps_per_m=num('steering.spurious_steps_per_m'),
-        spurious_base_per_m=num('steering.spurious_base_per_m'),
+        kick_per_m=num('steering.kick_per_m'),
+        kick_length=num('steering.kick_length', 0.0, 10.0, strict=True),
         spurious_toward_center=num('steering.spurious_toward_center', 0.0, 1.0),
         drift_bounds=bounds,
         drift_bias_sd=num('drift.bias_sd'),
@@ -137,6 +143,7 @@ def robot_model(cfg: RobotConfig) -> RobotModel:
         head_limit=math.radians(num('head.travel_deg', 0.0, 360.0, strict=True)) / 2,
         head_rate=math.radians(num('head.rate_deg', 0.0, strict=True)),
         head_error_sd=math.radians(num('head.error_sd_deg', 0.0, 10.0)),
+        head_slip_sd=math.radians(num('head.slip_sd_deg', 0.0, 10.0)),
         sonar_height=num('sonar.height', 0.0, strict=True),
         sonar_half_angle=math.radians(num('sonar.half_angle_deg', 0.0, 89.0, strict=True)),
         sonar_min_range=num('sonar.min_range'),
@@ -148,3 +155,27 @@ def robot_model(cfg: RobotConfig) -> RobotModel:
         specular_max_incidence=math.radians(num('sonar.specular_max_incidence_deg', 0.0, 90.0)),
         surfaces=surfaces,
     )
+    _refuse_unknown(data, read, src)
+    return model
+
+
+SECTIONS = ('body', 'drive', 'coasting', 'slip', 'steering', 'drift', 'head', 'sonar', 'surfaces')
+
+
+def _refuse_unknown(data: dict, read: set, src: str) -> None:
+    """Refuse a key the simulator does not read (a misspelt parameter would go unnoticed)."""
+    def walk(node, prefix):
+        for key, value in node.items():
+            entry = f'{prefix}.{key}'
+            if entry in read:
+                continue
+            if isinstance(value, dict) and any(r.startswith(entry + '.') for r in read):
+                walk(value, entry)
+                continue
+            known = sorted(r[len(prefix) + 1:].split('.')[0] for r in read
+                           if r.startswith(prefix + '.'))
+            raise RobotConfigError(src, entry, 'unknown key (known: '
+                                   f'{", ".join(dict.fromkeys(known))})')
+    for section in SECTIONS:
+        if isinstance(data.get(section), dict):
+            walk(data[section], section)

@@ -136,6 +136,7 @@ class Simulation:
         self.physics = PyBulletWorld(self.world, self.model, gui=gui)
         self.floor = FloorSurfaces(self.world)
         self._tick = 0
+        self._knocked = 0.0         # heading (rad) the steering's knocks added on this course
         self.encoder = 0.0
         self.travel = 0.0
         self.pose = TricyclePose(*self.start)
@@ -170,6 +171,7 @@ class Simulation:
             if not math.isfinite(steering):
                 raise ValueError(f'steering angle {steering!r} is not finite')
             self.steering.command(float(steering))
+            self._new_course()
         if head is not None:
             if not (math.isfinite(head) and math.isfinite(head_speed)):
                 raise ValueError('head angle and speed must be finite')
@@ -190,7 +192,13 @@ class Simulation:
         self.drive.stop()
         self.yaw_rate = 0.0
         self._surface = self.floor.at(self.pose.x, self.pose.y)
+        self._new_course()
         return True
+
+    def _new_course(self) -> None:
+        """Steering commanded or robot placed: Figure 2.16's drift is measured from here."""
+        self.drift.new_course()
+        self._knocked = 0.0
 
     def reset(self) -> None:
         """Back to the start pose, stopped, counters zeroed, pings dropped (``/sim/reset``)."""
@@ -221,10 +229,19 @@ class Simulation:
         if powered:
             self.encoder += self.slip.encoder_increment(ds, rng)
         self.steering.update(dt, ds, rng)
-        dpsi = self.drift.update(ds, self.drive.speed_class, rng)
+        alpha = self.steering.true_angle
+        if self.steering.kick:
+            # the heading and the body's side-slip a knock adds to the drift (Figure 2.16 bound)
+            held, L = self.steering.held_angle, m.wheelbase
+            self._knocked += ds * (math.sin(alpha) - math.sin(held)) / L
+            knocked = self._knocked + (math.atan(0.5 * math.tan(alpha))
+                                       - math.atan(0.5 * math.tan(held)))
+        else:
+            knocked = self._knocked
+        dpsi = self.drift.update(ds, self.drive.speed_class, rng, knocked)
         if ds or dpsi:
             old = self.pose
-            new = advance(old, ds, self.steering.true_angle, m.wheelbase)
+            new = advance(old, ds, alpha, m.wheelbase)
             new.theta = wrap(new.theta + dpsi)
             self.physics.place_robot(new.x, new.y, new.theta)
             touching = self.physics.contacts()

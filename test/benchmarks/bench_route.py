@@ -6,7 +6,8 @@
 
 Preprocessing = raster, regions, V-areas, V-regions and their graph (RoutePlanner()).
 A query = conduit search, centerline and segments for one pair of the map's places (seeded);
-each is run ``--repeat`` times and the best time counts (the machine's cores are shared).
+each is run ``--repeat`` times and the best time counts (the machine's cores are shared);
+``q_max1`` is the slowest single first run (no repeats: what a caller sees under load).
 Goals (DESIGN.md, issue 3): office preprocessed in under 5 s, a query under 50 ms.
 """
 
@@ -33,7 +34,7 @@ def measure(m, radius, d_max, pairs, repeat, seed=0):
     pre = time.perf_counter() - t0
     names = sorted(m.places)
     rng = random.Random(seed)
-    times, refused, zero_f = [], 0, 0
+    times, first_runs, refused, zero_f = [], [], 0, 0
     planner.plan(m.places[names[0]][:2], m.places[names[-1]][:2])     # warm-up
     for _ in range(pairs):
         a, b = rng.sample(names, 2)
@@ -45,22 +46,27 @@ def measure(m, radius, d_max, pairs, repeat, seed=0):
                 zero_f += route.crosses_0f and k == 0
             except RouteRefusal:
                 refused += k == 0
-            best = min(best, time.perf_counter() - t0)
+            took = time.perf_counter() - t0
+            best = min(best, took)
+            if k == 0:
+                first_runs.append(took)
         times.append(best)
-    return planner, pre, times, refused, zero_f
+    return planner, pre, times, first_runs, refused, zero_f
 
 
-def row(label, segs, planner, pre, times, refused, zero_f):
+def row(label, segs, planner, pre, times, first_runs, refused, zero_f):
     s = planner.model.summary()
     times_ms = sorted(t * 1000 for t in times)
     p95 = times_ms[min(len(times_ms) - 1, int(0.95 * len(times_ms)))]
     return (f'{label:<14} {segs:>6} {s["cells"]:>9} {s["regions"]:>7} {s["v_regions"]:>8} '
             f'{pre:>8.2f} {statistics.median(times_ms):>8.1f} {p95:>7.1f} {max(times_ms):>7.1f}'
-            f' {len(times) - refused:>3}/{len(times):<3} {zero_f:>3}')
+            f' {1000 * max(first_runs):>7.1f} {len(times) - refused:>3}/{len(times):<3}'
+            f' {zero_f:>3}')
 
 
 HEADER = (f'{"map":<14} {"segs":>6} {"cells":>9} {"regions":>7} {"v_regs":>8} '
-          f'{"pre_s":>8} {"q_med_ms":>8} {"q_p95":>7} {"q_max":>7} {"ok":>7} {"0F":>3}')
+          f'{"pre_s":>8} {"q_med_ms":>8} {"q_p95":>7} {"q_max":>7} {"q_max1":>7} '
+          f'{"ok":>7} {"0F":>3}')
 
 
 def main(argv=None) -> int:
