@@ -53,8 +53,13 @@ def label_polygons(labels: np.ndarray, n: int, grid: Grid) -> List[BaseGeometry]
     order = np.argsort(lab, kind='stable')
     lab, geoms = lab[order], geoms[order]
     cuts = np.searchsorted(lab, np.arange(n + 1))
-    merged = [shapely.union_all(geoms[cuts[k]:cuts[k + 1]]) for k in range(n)]
-    return list(shapely.simplify(np.array(merged, dtype=object), 0.0))
+    out = np.empty(n, dtype=object)
+    single = (cuts[1:] - cuts[:-1]) == 1          # one box: already the exact outline
+    out[single] = geoms[cuts[:-1][single]]
+    many = np.nonzero(~single)[0]
+    merged = [shapely.coverage_union_all(geoms[cuts[k]:cuts[k + 1]]) for k in many]
+    out[many] = shapely.simplify(np.array(merged, dtype=object), 0.0) if merged else []
+    return list(out)
 
 
 def border_segments(labels: np.ndarray, valid: np.ndarray, grid: Grid) -> np.ndarray:
