@@ -73,29 +73,36 @@ def test_navigate_publishes_a_route_with_a_new_goal_id_each_time(ros, planner):
     answered = [v for ps in second.plan.poses
                 for v in (ps.pose.position.x, ps.pose.position.y)]
 
-    def drawn(msg):
-        return [v for m in msg.markers if m.ns == 'route'
-                for p in m.points for v in (p.x, p.y)]
-    assert ros.wait_for(lambda: grid and markers
-                        and drawn(markers[-1]) == pytest.approx(answered), 10)
+    def by_ns(msgs):
+        """Markers keyed by namespace, later messages replacing earlier ones (as RViz does)."""
+        return {m.ns: m for msg in msgs for m in msg.markers}
+
+    def drawn(msgs):
+        route = by_ns(msgs).get('route')
+        return [v for p in route.points for v in (p.x, p.y)] if route else []
+    assert ros.wait_for(lambda: grid and drawn(markers) == pytest.approx(answered), 10)
+    # a late subscriber (RViz started afterwards) gets the regions and the last route
+    late = ros.collect(MarkerArray, '/route_planner/regions', latched=True)
+    assert ros.wait_for(lambda: 'regions_3F' in by_ns(late)
+                        and drawn(late) == pytest.approx(answered), 10)
     g = grid[-1]
     assert g.info.width * g.info.height == len(g.data) and 100 in g.data
-    by_ns = {m.ns: m for m in markers[-1].markers}
+    shown = by_ns(late)
     for t in ('1F', '2F', '3F'):                  # region fills: whole triangles, by type
-        fill = by_ns[f'regions_{t}']
+        fill = shown[f'regions_{t}']
         assert fill.type == Marker.TRIANGLE_LIST and fill.points and len(fill.points) % 3 == 0
     for ns in ('region_outlines', 'v_area_borders'):
-        lines = by_ns[ns]
+        lines = shown[ns]
         assert lines.type == Marker.LINE_LIST and lines.points and len(lines.points) % 2 == 0
     # the fills cover exactly the free space: their area is that of the /map's free cells
     area = 0.0
     for t in ('0F', '1F', '2F', '3F'):
-        p = by_ns[f'regions_{t}'].points
+        p = shown[f'regions_{t}'].points
         for a, b, c in zip(p[0::3], p[1::3], p[2::3]):
             area += abs((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y)) / 2
     free = sum(1 for v in g.data if v == 0) * g.info.resolution ** 2
     assert area == pytest.approx(free, rel=1e-6)
-    assert by_ns['route'].type == Marker.LINE_STRIP       # the route last answered (above)
+    assert shown['route'].type == Marker.LINE_STRIP       # the route last answered (above)
 
 
 def test_plan_route_answers_without_publishing(ros, planner):

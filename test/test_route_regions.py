@@ -12,7 +12,7 @@ from bumpers_ros.route.outline import border_segments, label_boxes, label_polygo
 from bumpers_ros.route.raster import straight_lines
 from bumpers_ros.route.regions import RegionType
 from bumpers_ros.route.settings import load_settings, SettingsError
-from bumpers_ros.route.spatial import build_model
+from bumpers_ros.route.spatial import build_model, label_bounds
 from bumpers_ros.world import load_map, load_robot, parse_map
 
 ROBOT = load_robot(config_path('robot.yaml'))
@@ -77,7 +77,9 @@ def test_every_region_and_v_region_keeps_its_exact_outline():
         assert reg.polygon.area == pytest.approx(reg.cells * RES * RES, rel=1e-9)
         assert reg.walls == tuple(dict.fromkeys(m.lines[k].wall_id for k in reg.lines))
     for vr in m.vregions:
-        assert vr.polygon.area == pytest.approx(vr.cells * RES * RES, rel=1e-9)
+        assert m.vregion_polygon(vr.id).area == pytest.approx(vr.cells * RES * RES, rel=1e-9)
+    vr = m.vregions[m.vregion_at(16.0, 1.0)]
+    assert m.vregion_polygon(vr.id).contains(Point(16.0, 1.0))
     # a cell centre lies in the polygon of its own region and of no other
     rng = np.random.default_rng(3)
     jj, ii = np.nonzero(m.free)
@@ -171,3 +173,12 @@ def test_settings_refuse_bad_values_naming_the_entry(tmp_path):
     with pytest.raises(SettingsError, match='route: unknown key'):
         load_settings(bad)
     assert math.isfinite(good.route.turn_deg)
+
+
+def test_label_bounds_are_each_labels_cell_bounding_box():
+    rng = np.random.default_rng(1)
+    grid = rng.integers(-1, 6, size=(30, 40))
+    bounds = label_bounds(grid, 6)
+    for k in range(6):
+        jj, ii = np.nonzero(grid == k)
+        assert tuple(bounds[k]) == (jj.min(), jj.max() + 1, ii.min(), ii.max() + 1)

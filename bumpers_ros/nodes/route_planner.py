@@ -15,8 +15,10 @@ Also publishes, latched: ``/map`` (nav_msgs/OccupancyGrid of the walls) and
 ``/route_planner/regions`` (visualization_msgs/MarkerArray: regions filled by type
 (TRIANGLE_LIST per type, ns ``regions_0F``..``regions_3F``), the region outlines
 (LINE_LIST ``region_outlines``), the V-area borders (LINE_LIST ``v_area_borders``) and
-the last route (LINE_STRIP ``route``)). Parameters: the shared ``map`` and ``robot``, and
-``route_config`` (the settings file, default ``route_planner.yaml`` under config/).
+the last route (LINE_STRIP ``route``), the latter from a second latched writer on the
+same topic, so each plan re-sends the route only). Parameters: the shared ``map`` and
+``robot``, and ``route_config`` (the settings file, default ``route_planner.yaml`` under
+config/).
 """
 
 import math
@@ -63,7 +65,13 @@ class RoutePlannerNode(BumpersNode):
             f'{summary["v_regions"]} V-regions in {self.planner.preprocess_seconds:.2f} s')
         self._route_pub = self.create_publisher(String, '/bumpers/route', LATCHED)
         self._map_pub = self.create_publisher(OccupancyGrid, '/map', LATCHED)
+        # Two latched writers on one topic: the map's markers once, the route at each plan.
+        # A late subscriber (RViz) gets the last message of each; RViz keys markers by
+        # (ns, id), so a route update replaces the route only, and no query pays for
+        # re-sending the regions (about 0.1 s for the office's 170 000 points).
         self._markers_pub = self.create_publisher(MarkerArray, '/route_planner/regions', LATCHED)
+        self._route_markers_pub = self.create_publisher(MarkerArray, '/route_planner/regions',
+                                                        LATCHED)
         self._static_markers = self._region_markers()
         self._map_pub.publish(self._occupancy())
         self._markers_pub.publish(MarkerArray(markers=self._static_markers))
@@ -116,8 +124,7 @@ class RoutePlannerNode(BumpersNode):
             self.event('warn', 'route_crosses_0f',
                        f'{service}: the only route crosses a 0F region (dead reckoning)',
                        service=service)
-        self._markers_pub.publish(MarkerArray(markers=self._static_markers
-                                              + [self._route_marker(route)]))
+        self._route_markers_pub.publish(MarkerArray(markers=[self._route_marker(route)]))
         return route
 
     def _endpoints(self, request):

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import heapq
 import itertools
 import math
-from typing import Dict, List, Optional, Tuple
+from typing import List, Optional, Tuple
 
 from bumpers_ros.route.regions import RegionType
 from bumpers_ros.route.settings import SearchWeights
@@ -72,7 +72,7 @@ def find_conduit(model: SpatialModel, start: Point2, goal: Point2, start_node: i
     return found
 
 
-def _graph(model: SpatialModel, w: SearchWeights):
+def search_graph(model: SpatialModel, w: SearchWeights):
     """Per V-region constants of the search (cached on the model for these weights)."""
     cache = getattr(model, '_search_graph', None)
     if cache is not None and cache[0] == w:
@@ -98,7 +98,7 @@ def _graph(model: SpatialModel, w: SearchWeights):
 def _search(model: SpatialModel, start: Point2, goal: Point2, start_node: int, goal_node: int,
             w: SearchWeights, allow_0f: bool) -> Optional[Conduit]:
     """Run A* over (V-region, oriented, phase) states; None if the goal cannot be reached."""
-    rate, orienting, is3f, is0f, links = _graph(model, w)
+    rate, orienting, is3f, is0f, links = search_graph(model, w)
     h_rate = min(w.weight_1f, w.weight_2f, w.weight_3f) * w.heuristic_weight
     unoriented, end_rate = w.unoriented, w.end_not_3f
     gx, gy = goal

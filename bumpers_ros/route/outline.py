@@ -57,7 +57,7 @@ def label_polygons(labels: np.ndarray, n: int, grid: Grid) -> List[BaseGeometry]
     single = (cuts[1:] - cuts[:-1]) == 1          # one box: already the exact outline
     out[single] = geoms[cuts[:-1][single]]
     many = np.nonzero(~single)[0]
-    merged = [shapely.coverage_union_all(geoms[cuts[k]:cuts[k + 1]]) for k in many]
+    merged = [shapely.union_all(geoms[cuts[k]:cuts[k + 1]]) for k in many]
     out[many] = shapely.simplify(np.array(merged, dtype=object), 0.0) if merged else []
     return list(out)
 

@@ -27,8 +27,8 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from bumpers_ros.route.centerline import route_through
-from bumpers_ros.route.conduit import Conduit, find_conduit
+from bumpers_ros.route.centerline import route_through, wall_tree
+from bumpers_ros.route.conduit import Conduit, find_conduit, search_graph
 from bumpers_ros.route.regions import RegionType
 from bumpers_ros.route.segments import build_segments, Segment
 from bumpers_ros.route.settings import Settings, settings_or_default
@@ -110,6 +110,8 @@ class RoutePlanner:
         t0 = time.perf_counter()
         self.model = build_model(m, radius, d_max, self.settings.resolution,
                                  self.settings.typing, self.settings.min_v_region_area)
+        search_graph(self.model, self.settings.search)    # built here, not by the 1st query
+        wall_tree(self.model)
         self.preprocess_seconds = time.perf_counter() - t0
 
     @property

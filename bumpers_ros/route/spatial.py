@@ -3,7 +3,8 @@
 Built once per map (the route planner node does it at start-up):
 
 1. walls grown by R: a cell is *free* when its centre is at least R from every wall (2.5.1);
-2. regions: connected free cells with the same set of lines within D_max, typed (2.3);
+2. regions: connected free cells with the same set of lines within D_max, typed (2.3),
+   each kept with its walls, width and exact polygon (:mod:`outline`);
 3. V-areas: connected free cells with the same nearest line (2.4, Figure 2.7), exact to the
    raster: a cell's line is the nearest to its centre, so a point is misassigned only when it
    lies within ``res / sqrt(2)`` (half a cell diagonal) of the equidistance border;
@@ -51,7 +52,6 @@ class VRegion:
     centroid: Point2
     width: float = 0.0
     neighbours: Dict[int, Portal] = field(default_factory=dict)
-    polygon: Optional[BaseGeometry] = None     # exact outline of its cells (metres)
 
 
 @dataclass
@@ -112,8 +112,16 @@ class SpatialModel:
         return self.regions[region_id].polygon
 
     def vregion_polygon(self, vregion_id: int) -> BaseGeometry:
-        """Return the V-region's outline (kept from preprocessing)."""
-        return self.vregions[vregion_id].polygon
+        """Return the V-region's exact outline (built on first request, then cached)."""
+        cache = self.__dict__.setdefault('_vr_polygons', {})
+        poly = cache.get(vregion_id)
+        if poly is None:
+            j0, j1, i0, i1 = (int(v) for v in self.vregion_boxes()[vregion_id])
+            r = self.raster
+            sub = np.where(self.vregion_grid[j0:j1, i0:i1] == vregion_id, 0, -1)
+            poly = label_polygons(sub, 1, (r.x0 + i0 * r.res, r.y0 + j0 * r.res, r.res))[0]
+            cache[vregion_id] = poly
+        return poly
 
     def vregion_is_0f(self) -> np.ndarray:
         """Return a bool per V-region: is it 0F (cached; the query path needs it often)."""
@@ -181,29 +189,35 @@ def build_model(m: Map, radius: float, d_max: float, res: float,
     for reg, poly in zip(regions, label_polygons(region_grid, n_regions, grid)):
         reg.polygon = poly
         reg.walls = tuple(dict.fromkeys(lines[k].wall_id for k in reg.lines))
-    for vr, poly in zip(vregions, label_polygons(vregion_grid, n_vr, grid)):
-        vr.polygon = poly
     zero_f = free & (r.count == 0)
     depth = middle_depth(varea_grid, free, zero_f, int(math.ceil(0.5 * d_max / res)))
     for p in _portals(r, vregion_grid, free, safe, depth):
         vregions[p.a].neighbours[p.b] = p
         vregions[p.b].neighbours[p.a] = Portal(p.b, p.a, p.point, p.length)
-    return SpatialModel(m, radius, d_max, lines, r, free, safe, region_grid, varea_grid,
-                        vregion_grid, regions, [int(v) for v in varea_line], vregions, component,
-                        depth, _ridges(r, vregion_grid, free, depth, n_vr))
+    model = SpatialModel(m, radius, d_max, lines, r, free, safe, region_grid, varea_grid,
+                         vregion_grid, regions, [int(v) for v in varea_line], vregions,
+                         component, depth, _ridges(r, vregion_grid, free, depth, n_vr))
+    model.vregion_boxes()          # query-time caches, built here so no query pays for them
+    model.vregion_is_0f()
+    return model
 
 
 def label_bounds(grid: np.ndarray, n: int) -> np.ndarray:
     """Return (n, 4) bounding boxes [j0, j1, i0, i1) of the labels 0..n-1 of a grid."""
-    jj, ii = np.nonzero(grid >= 0)
-    lab = grid[jj, ii]
-    out = np.empty((n, 4), dtype=np.int64)
-    out[:, 0] = out[:, 2] = np.iinfo(np.int64).max
-    out[:, 1] = out[:, 3] = 0
-    np.minimum.at(out[:, 0], lab, jj)
-    np.maximum.at(out[:, 1], lab, jj + 1)
-    np.minimum.at(out[:, 2], lab, ii)
-    np.maximum.at(out[:, 3], lab, ii + 1)
+    flat = grid.ravel()
+    cells = np.nonzero(flat >= 0)[0]
+    order = cells[np.argsort(flat[cells], kind='stable')]   # by label, then raster order
+    lab = flat[order]
+    jj, ii = np.divmod(order, grid.shape[1])
+    out = np.zeros((n, 4), dtype=np.int64)
+    if order.size == 0:
+        return out
+    first = np.r_[0, np.nonzero(lab[1:] != lab[:-1])[0] + 1]
+    present = lab[first]
+    out[present, 0] = jj[first]                      # raster order: the first cell's row
+    out[present, 1] = np.maximum.reduceat(jj, first) + 1
+    out[present, 2] = np.minimum.reduceat(ii, first)
+    out[present, 3] = np.maximum.reduceat(ii, first) + 1
     return out
 
 
