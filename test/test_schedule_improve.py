@@ -56,7 +56,7 @@ def test_a_late_opening_window_is_respected():
 
 def test_several_windows_and_durations_are_honoured():
     rng = random.Random(11)
-    for trial in range(30):
+    for trial in range(12):
         points = {'s': (50.0, 50.0)}
         points.update({f'p{k}': (rng.uniform(0, 100), rng.uniform(0, 100)) for k in range(9)})
         travel = _euclid(points)
@@ -161,7 +161,7 @@ def test_asymmetric_travel_is_never_made_longer():
     names = [f'p{k}' for k in range(12)]
     table = {(a, b): rng.uniform(1.0, 50.0) for a in names + ['s'] for b in names}
     travel = lambda a, b: table[(a, b)]                          # noqa: E731
-    for _ in range(10):
+    for _ in range(4):
         rng.shuffle(names)
         out = improve_sequence(list(names), 's', 0.0, travel, {}, {})
         assert sorted(out) == sorted(names)

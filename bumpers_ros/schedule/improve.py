@@ -35,7 +35,8 @@ Summary = Tuple[float, float, float, bool]   # duration, earliest, latest, feasi
 DEFAULT_MAX_PASSES = 10
 _EPS = 1e-9
 _OR_OPT_SIZES = (1, 2, 3)
-DEFAULT_KICKS = 20        # perturb-and-descend rounds after the first descent
+MIN_KICKS = 20            # perturb-and-descend rounds after the first descent, at least
+KICK_BUDGET = 1000        # ... and up to KICK_BUDGET / n of them on small problems
 KICK_MOVES = 3            # random window-keeping Or-opt moves per kick
 KICK_TRIES = 30           # random moves tried per kick
 
@@ -71,14 +72,15 @@ def sequence_length(sequence: Sequence[str], start: str,
 def improve_sequence(sequence: List[str], start: str, start_time: float,
                      travel: Callable[[str, str], float], duration: Mapping[str, float],
                      windows: Mapping[str, Sequence[Window]], *, must_finish: bool = False,
-                     max_passes: int = DEFAULT_MAX_PASSES, kicks: int = DEFAULT_KICKS,
+                     max_passes: int = DEFAULT_MAX_PASSES, kicks: Optional[int] = None,
                      seed: int = 0) -> List[str]:
     """Return a visiting order of the same places, no longer, that still meets every window.
 
     Bounded work: each pass tries O(n^2) 2-opt and O(n^2) Or-opt moves; at most
     ``max_passes`` passes per descent, then ``kicks`` perturb-and-descend rounds drawn from
-    ``random.Random(seed)`` (so the result is reproducible). An order that already misses a
-    window is returned unchanged.
+    ``random.Random(seed)`` (so the result is reproducible; default: max(20, 1000 / n), as
+    kicks on small problems are cheap). An order that already misses a window is returned
+    unchanged.
     """
     order = list(sequence)
     if len(order) < 2:
@@ -123,6 +125,8 @@ def improve_sequence(sequence: List[str], start: str, start_time: float,
     route = descend(route)
     best = length(route)
     rng = random.Random(seed)
+    if kicks is None:
+        kicks = max(MIN_KICKS, KICK_BUDGET // len(order))
     for _ in range(kicks):
         kicked = _kick(route, rng, order, start, start_time, travel, duration, windows, kwargs)
         if kicked is None:

@@ -3,8 +3,13 @@
 Both get the same section 6.2 instance as one vehicle that starts at the robot's station,
 does not return (an open route: every arc into a free sink costs 0), and must visit each
 workstation within [0, deadline]; distances and times are integers (``SCALE`` per unit,
-rounded up so that an integer-feasible tour is feasible in real numbers); each runs under a
-fixed time limit. The tour each returns is re-checked in real arithmetic by the benchmark.
+rounded up, deadlines rounded down); each runs under a fixed time limit. The tour each
+returns is re-checked in real arithmetic by the benchmark.
+
+Rounding up can make a tour that is exactly on time in real numbers (the random path itself:
+its last station has no slop) late in integers; so each deadline gets an allowance of
+``n + 1`` integer units (``ALLOWANCE_PER_LEG`` per leg; at most ``(n + 1) / SCALE`` of a
+distance unit), and the benchmark accepts that much lateness from every solver alike.
 """
 
 from dataclasses import dataclass
@@ -15,7 +20,13 @@ import warnings
 
 import numpy as np
 
-SCALE = 1000
+SCALE = 10000
+ALLOWANCE_PER_LEG = 1
+
+
+def allowance(n: int) -> float:
+    """Lateness (distance units) that integer rounding may hide on a tour of n legs."""
+    return ALLOWANCE_PER_LEG * (n + 1) / SCALE
 
 
 @dataclass
@@ -44,7 +55,8 @@ def _matrix(doc: Mapping) -> tuple:
 
 def _deadlines(doc: Mapping, names: List[str]) -> List[int]:
     deadline = {task['place']: float(task['deadline']) for task in doc['tasks']}
-    return [int(math.floor(deadline[name] * SCALE)) for name in names[1:]]
+    slack = ALLOWANCE_PER_LEG * len(names)          # n + 1 units: one per rounded-up leg
+    return [int(math.floor(deadline[name] * SCALE)) + slack for name in names[1:]]
 
 
 def solve_pyvrp(doc: Mapping, time_limit: float, seed: int = 0) -> PeerResult:

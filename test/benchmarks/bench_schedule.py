@@ -29,7 +29,7 @@ from bumpers_ros.schedule.generate import (random_workstations, SLOP_RULES,  # n
                                            strip_meta, tour_lateness, tour_length)
 
 DEFAULT_N = (10, 20, 50, 100, 200, 1000)
-TOLERANCE = 1e-6        # a visit this much past its deadline still counts as in time
+TOLERANCE = 1e-6        # plus the peers' rounding allowance: lateness that counts as in time
 
 
 def machine() -> dict:
@@ -87,8 +87,11 @@ def _check(doc: dict, order) -> dict:
     places = {task['place'] for task in doc['tasks']}
     if order is None or sorted(order) != sorted(places):
         return {'feasible': False, 'length': None, 'lateness': None}
+    from _peers import allowance
+
     late = tour_lateness(doc, order)
-    return {'feasible': late <= TOLERANCE, 'length': tour_length(doc, order), 'lateness': late}
+    return {'feasible': late <= TOLERANCE + allowance(len(places)),
+            'length': tour_length(doc, order), 'lateness': late}
 
 
 def summarize(n: int, records: list, peers: list) -> dict:

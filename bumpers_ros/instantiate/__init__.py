@@ -1,1 +1,0 @@
-"""bumpers_ros.instantiate."""
