@@ -162,3 +162,38 @@ def test_bad_files_exit_nonzero_with_the_loaders_message(nodes, tmp_path):
     assert procs[1].returncode != 0
     assert 'walls' in nodes.output(procs[1]) and str(bad_map) in nodes.output(procs[1])
     assert procs[2].returncode == 2 and 'DISPLAY is unset' in nodes.output(procs[2])
+
+
+def test_periodic_sonar_and_refused_placements(nodes, ros):
+    proc = nodes.start('simulator', map='second_left.yaml', seed=5, real_time_factor=10.0,
+                       sonar_rate=5.0)
+    sonar = ros.collect(Range, '/robot/sonar')
+    truth = ros.collect(Odometry, '/sim/ground_truth')
+    events = ros.collect(String, '/bumpers/events')
+    place = ros.publisher(PoseWithCovarianceStamped, '/initialpose')
+    # sonar_rate > 0 pings without being asked: 5 per sim second at 10x is ~50 per wall second
+    assert ros.wait_for(lambda: len(sonar) >= 10, 15), nodes.output(proc)
+    stamps = [r.header.stamp.sec + r.header.stamp.nanosec * 1e-9 for r in sonar]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    gaps = sorted(b - a for a, b in zip(stamps, stamps[1:]))
+    assert gaps[len(gaps) // 2] == pytest.approx(0.2, abs=0.05)   # median gap = 1 / sonar_rate
+    assert ros.wait_for(lambda: place.get_subscription_count() > 0 and truth, 10)
+    before = truth[-1].pose.pose.position
+
+    # a pose whose body would touch a wall, and one in another frame, are refused with events
+    inside = PoseWithCovarianceStamped()
+    inside.header.frame_id = 'map'
+    inside.pose.pose.position.x, inside.pose.pose.position.y = 5.0, 0.1   # 0.1 m off the wall
+    inside.pose.pose.orientation.w = 1.0
+    other = PoseWithCovarianceStamped()
+    other.header.frame_id = 'odom'
+    other.pose.pose.position.x, other.pose.pose.position.y = 5.0, 1.5
+    other.pose.pose.orientation.w = 1.0
+    place.publish(inside)
+    place.publish(other)
+    assert ros.wait_for(lambda: 'place_refused' in kinds(events)
+                        and 'malformed_message' in kinds(events), 10), kinds(events)
+    ros.spin_for(0.3)
+    now = truth[-1].pose.pose.position
+    assert (now.x, now.y) == pytest.approx((before.x, before.y), abs=1e-6)
+    assert proc.poll() is None
