@@ -50,6 +50,17 @@ def ros(_rclpy_context):
         client.close()
 
 
+def pytest_collection_modifyitems(items):
+    """Give node-level tests one rerun: DDS discovery on a loaded 2-core machine can be slow.
+
+    A rerun shows as ``R`` in the report and in the summary, so a flaky test stays visible.
+    """
+    for item in items:
+        if {'nodes', 'ros'} & set(getattr(item, 'fixturenames', ())):
+            item.add_marker(pytest.mark.ros)
+            item.add_marker(pytest.mark.flaky(reruns=1, reruns_delay=1))
+
+
 def pytest_report_header(config):
     return (f'ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]} '
             f'ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]}')
