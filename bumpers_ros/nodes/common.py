@@ -1,5 +1,6 @@
 """What every bumpers_ros node shares: QoS, shared parameters, events, payload checks, main()."""
 
+import math
 import signal
 import sys
 import time
@@ -27,6 +28,17 @@ EVENTS_QOS = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
 SENSOR_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+
+
+def yaw_of(q) -> float:
+    """Return the yaw (rad) of a geometry_msgs Quaternion; the robot is planar."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def set_yaw(q, yaw: float) -> None:
+    """Write a planar yaw (rad) into a geometry_msgs Quaternion in place."""
+    q.x = q.y = 0.0
+    q.z, q.w = math.sin(yaw / 2.0), math.cos(yaw / 2.0)
 
 
 def event_payload(node: str, level: str, kind: str, message: str, **extra) -> str:

@@ -33,7 +33,7 @@ from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from bumpers_ros import paths
-from bumpers_ros.nodes.common import BumpersNode, event_payload, LATCHED, run, StartupError
+from bumpers_ros.nodes.common import BumpersNode, LATCHED, run, set_yaw, StartupError
 from bumpers_ros.payload import encode
 from bumpers_ros.route.outline import border_segments, label_boxes
 from bumpers_ros.route.planner import Route, ROUTE_SCHEMA, RoutePlanner, RouteRefusal
@@ -77,18 +77,6 @@ class RoutePlannerNode(BumpersNode):
         self._markers_pub.publish(MarkerArray(markers=self._static_markers))
         self.create_service(GetPlan, '/bumpers/navigate', self._navigate)
         self.create_service(GetPlan, '/route_planner/plan_route', self._plan_route)
-
-    def event(self, level: str, kind: str, message: str, **extra) -> None:
-        """Log and publish an event; one logging call site per level (rclpy requires it)."""
-        logger = self.get_logger()
-        if level == 'error':
-            logger.error(f'[{kind}] {message}')
-        elif level == 'warn':
-            logger.warning(f'[{kind}] {message}')
-        else:
-            logger.info(f'[{kind}] {message}')
-        self._events.publish(String(data=event_payload(self.get_name(), level, kind, message,
-                                                       **extra)))
 
     # -- services ---------------------------------------------------------------------------
 
@@ -158,8 +146,7 @@ class RoutePlannerNode(BumpersNode):
             ps = PoseStamped()
             ps.header = path.header
             ps.pose.position.x, ps.pose.position.y = float(x), float(y)
-            ps.pose.orientation.z = math.sin(yaw / 2.0)
-            ps.pose.orientation.w = math.cos(yaw / 2.0)
+            set_yaw(ps.pose.orientation, yaw)
             path.poses.append(ps)
         q = request.goal.pose.orientation
         if path.poses and abs(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1.0) < 1e-3:

@@ -18,6 +18,9 @@ import tempfile
 import time
 from typing import Callable, List, Optional
 
+from bumpers_ros.nodes.bringup import stop
+from bumpers_ros.nodes.common import SENSOR_QOS, yaw_of
+
 FAST, MEDIUM, SLOW = 0.3048, 0.12192, 0.06096
 INTERRUPTED = False     # set by SIGINT / SIGTERM
 
@@ -48,21 +51,6 @@ def start_simulator(args, log) -> subprocess.Popen:
                             start_new_session=True)
 
 
-def stop_simulator(proc: subprocess.Popen) -> None:
-    """SIGINT the child's process group; SIGKILL it if it has not gone in 5 s."""
-    if proc.poll() is not None:
-        return
-    try:
-        os.killpg(proc.pid, signal.SIGINT)
-        proc.wait(5.0)
-    except (ProcessLookupError, subprocess.TimeoutExpired):
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        proc.wait(5.0)
-
-
 class DemoFailed(RuntimeError):
     """The simulator died or stopped answering."""
 
@@ -78,7 +66,6 @@ class Driver:
         from sensor_msgs.msg import JointState, Range
         from std_msgs.msg import Empty
 
-        from bumpers_ros.nodes.common import SENSOR_QOS
         self.JointState, self.Empty = JointState, Empty
         self.proc, self.deadline, self.world = proc, deadline, world
         self.wheelbase = wheelbase
@@ -108,7 +95,7 @@ class Driver:
         enc, steer = msg.position[0], msg.position[1]
         if self.dead_reckoning is None and self.truth is not None:   # standing at the start
             p = self.truth.pose.pose
-            self.dead_reckoning = TricyclePose(p.position.x, p.position.y, _yaw(p.orientation))
+            self.dead_reckoning = TricyclePose(p.position.x, p.position.y, yaw_of(p.orientation))
             self._last_encoder = enc
         elif self.dead_reckoning is not None:
             self.dead_reckoning = advance(self.dead_reckoning, enc - self._last_encoder, steer,
@@ -170,7 +157,7 @@ class Driver:
         self.wait(lambda: stamp(self.joints) == stamp(self.truth) == stamp(self.true_joints),
                   'a consistent state')
         j, tj, p = self.joints, self.true_joints, self.truth.pose.pose
-        yaw = _yaw(p.orientation)
+        yaw = yaw_of(p.orientation)
         expected = None
         if reading is not None:
             beam = yaw + tj.position[2]
@@ -189,10 +176,6 @@ class Driver:
 def _interrupted(_signum, _frame) -> None:
     global INTERRUPTED
     INTERRUPTED = True
-
-
-def _yaw(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 def cone_range(world, x: float, y: float, beam: float, phi: float, d_max: float) -> float:
@@ -308,7 +291,7 @@ def main(argv=None):
         log.flush()
         print(Path(log.name).read_text()[-3000:], file=sys.stderr)
     finally:
-        stop_simulator(proc)
+        stop({'simulator': proc})
         if driver is not None:
             driver.close()
         rclpy.try_shutdown()

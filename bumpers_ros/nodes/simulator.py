@@ -25,7 +25,7 @@ import yaml
 
 from bumpers_ros import paths
 from bumpers_ros.nodes.common import (BumpersNode, event_payload, EVENTS_QOS, run, SENSOR_QOS,
-                                      StartupError)
+                                      set_yaw, StartupError, yaw_of)
 from bumpers_ros.sim.simulation import Collision, parse_amounts, Simulation, SonarReading
 from bumpers_ros.world.map import load_map, MapError, Pose2D
 from bumpers_ros.world.robot import load_robot, RobotConfigError
@@ -87,11 +87,6 @@ def parse_command(msg: JointState, fast: float) -> dict:
             cmd['head'] = pos[i]
             cmd['head_speed'] = abs(vel[i]) if vel else 0.0
     return cmd
-
-
-def yaw_of(q) -> float:
-    """Yaw of a quaternion message."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class SimulatorNode(BumpersNode):
@@ -237,8 +232,7 @@ class SimulatorNode(BumpersNode):
         od.header.frame_id = 'map'
         od.child_frame_id = 'base_link'
         od.pose.pose.position.x, od.pose.pose.position.y = t.pose.x, t.pose.y
-        od.pose.pose.orientation.z = math.sin(t.pose.yaw / 2)
-        od.pose.pose.orientation.w = math.cos(t.pose.yaw / 2)
+        set_yaw(od.pose.pose.orientation, t.pose.yaw)
         od.twist.twist.linear.x = t.speed * math.cos(t.steering)
         od.twist.twist.angular.z = t.yaw_rate
         self.pub_truth.publish(od)
