@@ -343,6 +343,11 @@ class StateObject:
         return ', '.join(f'{p} = {v}' for p, v in self.requires.items()) or '(no state)'
 
 
+def is_number(v) -> bool:
+    """Tell whether a value read from a problem file is a finite int or float (not a bool)."""
+    return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+
+
 class Domain:
     """A problem's physics: initial world, resource physics, domain score and reports."""
 

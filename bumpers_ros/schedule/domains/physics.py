@@ -14,18 +14,14 @@ form the plan instantiator's robot problems take (DESIGN.md section 7).
 import math
 from typing import Any, Mapping
 
-from bumpers_ros.schedule.resources import Domain, ResourcePhysics, SchedulerVariable, \
-    StateObject, STRATEGIES, World
+from bumpers_ros.schedule.resources import Domain, is_number, ResourcePhysics, \
+    SchedulerVariable, StateObject, STRATEGIES, World
 
 KEYS = ('physics',)
 TASK_KEYS = ('requires',)
 RESOURCE_KEYS = ('kind', 'rate', 'together', 'delay', 'range', 'values', 'variables', 'units')
 VARIABLE_KEYS = ('values', 'continuous', 'default', 'strategy')
 INF = math.inf
-
-
-def _number(v) -> bool:
-    return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
 
 
 def _max_rate(behaviours) -> float:
@@ -42,11 +38,11 @@ def linear_physics(name: str, rate: Any, units: str, low: float, high: float,
         return v[rate] if isinstance(rate, str) else rate
 
     def move(s2, s1, time, **v):
-        return _number(s2) and low <= s2 <= high
+        return is_number(s2) and low <= s2 <= high
 
     def delay(s2, s1, time, behaviours=(), **v):
         r = rate_of(v)
-        if not _number(r) or r <= 0 or r > _max_rate(behaviours) + 1e-12:
+        if not is_number(r) or r <= 0 or r > _max_rate(behaviours) + 1e-12:
             return INF
         return abs(float(s2) - float(s1)) / r
 
@@ -99,11 +95,11 @@ def _variable(name, spec, where, fail) -> SchedulerVariable:
     if (values is None) == (continuous is None):
         fail(f'{where}.{name}', 'give exactly one of values (discrete) or continuous [lo, hi]')
     if values is not None and (not isinstance(values, list) or not values
-                               or not all(_number(x) for x in values)
+                               or not all(is_number(x) for x in values)
                                or values != sorted(values)):
         fail(f'{where}.{name}.values', 'must be numbers listed from lowest to highest')
     if continuous is not None and (not isinstance(continuous, list) or len(continuous) != 2
-                                   or not all(_number(x) for x in continuous)
+                                   or not all(is_number(x) for x in continuous)
                                    or continuous[0] > continuous[1]):
         fail(f'{where}.{name}.continuous', 'must be [lowest, highest]')
     strategy = spec.get('strategy', ['default'])
@@ -113,7 +109,7 @@ def _variable(name, spec, where, fail) -> SchedulerVariable:
             any(s not in STRATEGIES for s in strategy):
         fail(f'{where}.{name}.strategy', f'must list strategies from {", ".join(STRATEGIES)}')
     default = spec.get('default')
-    if default is not None and not _number(default):
+    if default is not None and not is_number(default):
         fail(f'{where}.{name}.default', f'must be a number, got {default!r}')
     return SchedulerVariable(name, tuple(float(x) for x in values or ()),
                              tuple(float(x) for x in continuous) if continuous else None,
@@ -130,7 +126,7 @@ def _resource(name, spec, fail) -> ResourcePhysics:
     kind = spec.get('kind', 'linear')
     if kind == 'switch':
         seconds = spec.get('delay', 0.0)
-        if not _number(seconds) or seconds < 0:
+        if not is_number(seconds) or seconds < 0:
             fail(f'{where}.delay', f'must be a number of seconds >= 0, got {seconds!r}')
         values = spec.get('values', [])
         if not isinstance(values, list):
@@ -144,12 +140,12 @@ def _resource(name, spec, fail) -> ResourcePhysics:
     if isinstance(rate, str):
         if rate not in {v.name for v in variables}:
             fail(f'{where}.rate', f'{rate!r} is not one of its variables')
-    elif not _number(rate) or rate <= 0:
+    elif not is_number(rate) or rate <= 0:
         fail(f'{where}.rate', f'must be a positive number or a ?variable, got {rate!r}')
     together = spec.get('together')
     factor = 1.0
     if together is not None:
-        if isinstance(rate, str) or not _number(together) or not 0 < together <= rate:
+        if isinstance(rate, str) or not is_number(together) or not 0 < together <= rate:
             fail(f'{where}.together', 'must be a rate in (0, rate] of a fixed-rate resource')
         factor = float(together) / float(rate)
     bounds = spec.get('range', [-INF, INF])
@@ -177,7 +173,7 @@ def build(doc: Mapping, start: Mapping, fail) -> PhysicsDomain:
     if missing:
         fail(f'start.{missing[0]}', 'every resource needs its initial state')
     t0 = start.get('time', 0.0)
-    t0 = float(t0) if _number(t0) else 0.0
+    t0 = float(t0) if is_number(t0) else 0.0
     return PhysicsDomain(World(values, {p: t0 for p in values}), physics)
 
 

@@ -11,7 +11,7 @@ from typing import Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-from bumpers_ros.schedule.resources import Domain, StateObject, Transition, World
+from bumpers_ros.schedule.resources import Domain, is_number, StateObject, Transition, World
 
 KEYS = ('coordinates', 'distances', 'speed')
 TASK_KEYS = ('place',)
@@ -160,7 +160,7 @@ def travel_table(doc: Mapping, fail, key_coords='coordinates', key_dist='distanc
             fail(key_coords, 'must be a mapping of place: [x, y]')
         for name, xy in coords.items():
             if (not isinstance(xy, (list, tuple)) or len(xy) != 2
-                    or not all(_number(v) for v in xy)):
+                    or not all(is_number(v) for v in xy)):
                 fail(f'{key_coords}.{name}', f'must be [x, y] numbers, got {xy!r}')
         with np.errstate(over='ignore', invalid='ignore'):
             result = TravelTable.from_coordinates(coords)
@@ -174,7 +174,7 @@ def travel_table(doc: Mapping, fail, key_coords='coordinates', key_dist='distanc
         if not isinstance(row, Mapping):
             fail(f'{key_dist}.{a}', 'must be a mapping of place: distance')
         for b, d in row.items():
-            if not _number(d) or d < 0:
+            if not is_number(d) or d < 0:
                 fail(f'{key_dist}.{a}.{b}', f'must be a distance >= 0, got {d!r}')
     result = TravelTable.from_distances(table, direct)
     gaps = result.unreachable()
@@ -189,10 +189,6 @@ def state(task: Mapping, domain: PlacesDomain, fail) -> PlaceVisit:
     if not isinstance(place, str) or place not in domain.table.index:
         fail('place', f'unknown place {place!r}')
     return PlaceVisit(place)
-
-
-def _number(v) -> bool:
-    return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
 
 
 def visit_stats(steps) -> Dict[str, float]:
