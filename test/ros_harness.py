@@ -10,7 +10,8 @@ import time
 from typing import Callable, List, Optional
 
 ROOT = Path(__file__).resolve().parents[1]
-INSTALL = ROOT / 'install'
+# BUMPERS_INSTALL points the tests at another install tree (a private colcon build).
+INSTALL = Path(os.environ.get('BUMPERS_INSTALL', ROOT / 'install'))
 EXE_DIR = INSTALL / 'lib' / 'bumpers_ros'
 LOG_DIR = ROOT / 'log' / 'test-nodes'
 _live: List[subprocess.Popen] = []

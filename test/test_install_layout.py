@@ -15,7 +15,7 @@ import sys
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-INSTALL = ROOT / 'install'
+INSTALL = Path(os.environ.get('BUMPERS_INSTALL', ROOT / 'install'))
 SHARE = INSTALL / 'share' / 'bumpers_ros'
 LIB = INSTALL / 'lib' / 'bumpers_ros'
 # DESIGN.md section 2: the executables `ros2 run bumpers_ros <exe>` must find.
