@@ -37,9 +37,13 @@ $(BUILT): $(DEPS) $(SOURCES)
 
 build: $(BUILT)
 
-# The main job: the closed-loop demo on the default map.
+# The main job: the closed-loop demo on the default map: bringup (all five nodes, headless),
+# `navigate --to lab`, progress on the terminal; result.json, summary.txt and run.png go to
+# $(DEMO_OUT). Exit status 0 only when the robot arrived.
+DEMO_OUT ?= results/demo
 demo: $(BUILT)
-	$(ROSENV) install/lib/bumpers_ros/sim_demo $(ARGS)
+	$(ROSENV) install/lib/bumpers_ros/navigate --to lab --map second_left.yaml --launch \
+	  --real-time-factor 20 --out $(DEMO_OUT) $(ARGS)
 
 # The whole test suite (unit, node-level over DDS, closed-loop).
 test: $(BUILT)

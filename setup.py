@@ -44,6 +44,11 @@ setup(
             'bringup = bumpers_ros.nodes.bringup:main',
             'schedule = bumpers_ros.schedule.cli:main',
             'sim_demo = bumpers_ros.nodes.sim_demo:main',
+            'render = bumpers_ros.route.render:main',
+            'plan_instantiator = bumpers_ros.nodes.plan_instantiator:main',
+            'instantiate = bumpers_ros.instantiate.cli:main',
+            'robot_interpreter = bumpers_ros.nodes.robot_interpreter:main',
+            'navigate = bumpers_ros.nodes.navigate:main',
         ],
     },
 )

@@ -1,32 +1,61 @@
 """Launch the Bumpers node suite: ``ros2 launch bumpers_ros bumpers.launch.py map:=office.yaml``.
 
-The same nodes and parameters as the ``bringup`` executable (DESIGN.md sections 2, 10).
+The same nodes and parameters as the ``bringup`` executable (DESIGN.md sections 2, 10): exactly
+the node executables installed in the package's lib directory, in pipeline order (a node not
+written yet is left out, so the launch never aborts on a missing executable), and when one of
+them exits the whole launch shuts down, so no node is left running without its parent.
 """
 
-from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration, PythonExpression
-from launch_ros.actions import Node
+from pathlib import Path
 
-PIPELINE = ('route_planner', 'plan_instantiator', 'task_scheduler', 'robot_interpreter')
+
+def lib_dir() -> Path:
+    """Return the package's executable directory: ament's prefix, else beside this file."""
+    try:
+        from ament_index_python.packages import get_package_prefix, PackageNotFoundError
+        try:
+            return Path(get_package_prefix('bumpers_ros')) / 'lib' / 'bumpers_ros'
+        except PackageNotFoundError:
+            pass
+    except ImportError:
+        pass
+    # installed as <prefix>/share/bumpers_ros/launch/bumpers.launch.py
+    return Path(__file__).resolve().parents[3] / 'lib' / 'bumpers_ros'
+
+
+def launched_nodes(exe_dir=None):
+    """List the executables the launch starts (the simulator is dropped with sim:=false)."""
+    from bumpers_ros.nodes.bringup import installed_nodes
+    return installed_nodes(exe_dir or lib_dir(), sim=True)
 
 
 def generate_launch_description():
+    """Return the launch description (the ``launch`` imports stay in here, see the tests)."""
+    from launch import LaunchDescription
+    from launch.actions import DeclareLaunchArgument, Shutdown
+    from launch.conditions import IfCondition
+    from launch.substitutions import LaunchConfiguration, PythonExpression
+    from launch_ros.actions import Node
+
     map_file = LaunchConfiguration('map')
     seed = LaunchConfiguration('seed')
     sim = LaunchConfiguration('sim')
     shared = {'map': map_file, 'seed': seed}
-    simulator = Node(
-        package='bumpers_ros', executable='simulator', name='simulator', output='screen',
-        condition=IfCondition(sim),
-        parameters=[{**shared, 'real_time_factor': LaunchConfiguration('real_time_factor'),
-                     'gui': LaunchConfiguration('gui')}])
-    others = [
-        Node(package='bumpers_ros', executable=exe, name=exe, output='screen',
-             parameters=[{**shared, 'use_sim_time': PythonExpression(["'", sim, "' == 'true'"])}])
-        for exe in PIPELINE
-    ]
+    nodes = []
+    for exe in launched_nodes():
+        if exe == 'simulator':
+            nodes.append(Node(
+                package='bumpers_ros', executable=exe, name=exe, output='screen',
+                condition=IfCondition(sim), on_exit=Shutdown(reason='simulator exited'),
+                parameters=[{**shared,
+                             'real_time_factor': LaunchConfiguration('real_time_factor'),
+                             'gui': LaunchConfiguration('gui')}]))
+        else:
+            nodes.append(Node(
+                package='bumpers_ros', executable=exe, name=exe, output='screen',
+                on_exit=Shutdown(reason=f'{exe} exited'),
+                parameters=[{**shared, 'use_sim_time': PythonExpression(
+                    ["'", sim, "' == 'true'"])}]))
     return LaunchDescription([
         DeclareLaunchArgument('map', default_value='second_left.yaml',
                               description='map YAML: a path or a name under share/maps'),
@@ -36,6 +65,5 @@ def generate_launch_description():
         DeclareLaunchArgument('gui', default_value='false', description='PyBullet GUI'),
         DeclareLaunchArgument('sim', default_value='true',
                               description='start the PyBullet simulator'),
-        simulator,
-        *others,
+        *nodes,
     ])

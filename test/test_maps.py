@@ -74,6 +74,10 @@ def test_placement_check_finds_unreachable_and_crowded_places():
     assert any(p.startswith('place near (3, 1.9) is 0.100 m from a wall') for p in problems)
     assert any(p.startswith('place shut is not connected') for p in problems)
     assert not any(p.startswith('place start') for p in problems)
+    doc['walls'].append({'id': 'closet_again', 'points': [[6, 2], [6, 0]]})    # a duplicate
+    problems = placement_problems(parse_map(doc, 'probe'), R)
+    assert any('walls closet and closet_again' in p and 'overlap by 2.000 m' in p
+               for p in problems)
 
 
 # hall_132 (Figure 2.22, section 2.7.10): 3F start corner, a 2F wall-following stretch, 3F end.

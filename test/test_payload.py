@@ -24,9 +24,11 @@ def test_malformed_payloads_are_refused_with_a_reason(text, words):
     assert words in str(info.value)
 
 
-def test_encode_refuses_nan():
-    with pytest.raises(ValueError):
-        encode('bumpers/status/1', progress=float('nan'))
+def test_encode_sends_non_finite_numbers_as_null():
+    text = encode('bumpers/status/1', progress=float('nan'), eta=[1.0, float('inf')])
+    assert 'NaN' not in text and 'Infinity' not in text
+    doc = decode(text, 'bumpers/status/1')
+    assert doc['progress'] is None and doc['eta'] == [1.0, None]
 
 
 def test_finite_names_the_field():

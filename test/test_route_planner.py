@@ -136,7 +136,13 @@ def test_0f_only_when_nothing_else_reaches_the_goal_and_then_flagged():
     ((1.0, 1.0), (float('nan'), 2.0), 'not_finite'),
     ((1.0, 1.0), (40.0, 2.0), 'outside_map'),
     ((1.0, 1.0), (5.0, 3.1), 'in_wall'),
-    ((1.0, 1.0), (15.0, 8.0), 'unreachable'),
+    ((1.0, 1.0), (15.0, 8.0), 'outside_building'),     # between the corridors (issue 7.5)
+    ((15.0, 8.0), (16.0, 9.0), 'outside_building'),    # both ends outside the building
+    ((1.0, 1.0), (1.0, 1.01), 'already_there'),
+    ((1.0, 1.0), ('12', 2.0), 'bad_point'),
+    ((1.0, 1.0), (12.0,), 'bad_point'),
+    ((1.0, 1.0), None, 'bad_point'),
+    ([True, 1.0], (12.0, 2.0), 'bad_point'),
 ])
 def test_refusals_name_the_reason(start, goal, kind):
     with pytest.raises(RouteRefusal) as err:

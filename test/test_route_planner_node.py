@@ -124,7 +124,9 @@ def test_plan_route_answers_without_publishing(ros, planner):
     ((-3.0, 1.0), (24.75, 9.0), ('map', 'map'), 'outside_map'),
     ((1.0, 1.0), (5.0, 3.05), ('map', 'map'), 'in_wall'),
     ((1.0, 0.1), (24.75, 9.0), ('map', 'map'), 'in_wall'),
-    ((1.0, 1.0), (15.0, 8.0), ('map', 'map'), 'unreachable'),
+    ((1.0, 1.0), (15.0, 8.0), ('map', 'map'), 'outside_building'),
+    ((15.0, 8.0), (16.0, 9.0), ('map', 'map'), 'outside_building'),
+    ((1.0, 1.0), (1.0, 1.0), ('map', 'map'), 'already_there'),
 ])
 def test_refusals_answer_an_empty_path_and_say_why(ros, planner, start, goal, frames, reason):
     proc, events, routes = planner
@@ -153,3 +155,28 @@ def test_bad_map_exits_non_zero_with_the_loaders_message(nodes, tmp_path):
     assert proc.wait(30) == 2
     out = nodes.output(proc)
     assert 'bad.yaml' in out and 'duplicate wall id' in out
+
+
+def test_a_map_without_free_space_exits_2_with_the_reason(nodes, tmp_path):
+    # valid as a file, but no point lies R from every wall: the planner refuses it at start-up
+    cramped = tmp_path / 'cramped.yaml'
+    cramped.write_text('walls:\n  - {id: block, polygon: [[0, 0], [3, 0], [3, 3], [0, 3]]}\n'
+                       'robot_start: [-1.0, -1.0]\n')
+    proc = nodes.start('route_planner', map=str(cramped))
+    assert proc.wait(30) == 2
+    out = nodes.output(proc)
+    assert 'cramped.yaml' in out and 'no free space' in out and 'Traceback' not in out
+
+
+def test_tolerance_follows_getplan_nan_refused_inf_accepted(ros, planner):
+    proc, events, routes = planner
+    req = request((1.0, 1.0), (12.0, 0.1))           # 0.1 m from the south wall: obstructed
+    req.tolerance = float('nan')
+    assert ros.call(GetPlan, '/route_planner/plan_route', req).plan.poses == []
+    assert ros.wait_for(lambda: any(e['reason'] == 'bad_tolerance'
+                                    for e in events_of(events, 'route_refused')), 10)
+    req.tolerance = float('inf')
+    poses = ros.call(GetPlan, '/route_planner/plan_route', req).plan.poses
+    assert poses
+    end = poses[-1].pose.position
+    assert abs(end.x - 12.0) < 0.01 and abs(end.y - 0.1) < 0.2     # moved 0.13 m, no farther

@@ -10,7 +10,7 @@ from bumpers_ros.paths import config_path, map_path
 from bumpers_ros.route.components import label_components
 from bumpers_ros.route.outline import border_segments, label_boxes, label_polygons
 from bumpers_ros.route.raster import straight_lines
-from bumpers_ros.route.regions import RegionType
+from bumpers_ros.route.regions import RegionType, TypingRules
 from bumpers_ros.route.settings import load_settings, SettingsError
 from bumpers_ros.route.spatial import build_model, label_bounds
 from bumpers_ros.world import load_map, load_robot, parse_map
@@ -37,15 +37,52 @@ def test_a_long_straight_wall_is_2f_and_nothing_in_range_is_0f():
     assert type_at(m, 10, 6.0) is RegionType.F0
 
 
-def test_collinear_pieces_that_touch_are_one_wall_but_a_gap_is_a_landmark():
+def test_collinear_pieces_that_touch_are_one_wall_a_door_too_but_a_wide_gap_is_a_landmark():
     far = {'id': 'far', 'points': [[0, 12], [20, 12]]}
     touching = model_of([{'id': 'a', 'points': [[0, 0], [10, 0]]},
                          {'id': 'b', 'points': [[10, 0], [20, 0]]}, far], start=(10, 1))
     assert len(straight_lines(touching.map)) == 2
     assert type_at(touching, 10, 1.0) is RegionType.F2
-    gap = model_of([{'id': 'a', 'points': [[0, 0], [9.5, 0]]},
-                    {'id': 'b', 'points': [[10.5, 0], [20, 0]]}, far], start=(10, 1))
+    # a 1 m gap is a door (narrower than door_gap 1.5 m): still one long wall, 2F, the door kept
+    door = model_of([{'id': 'a', 'points': [[0, 0], [9.5, 0]]},
+                     {'id': 'b', 'points': [[10.5, 0], [20, 0]]}, far], start=(10, 1))
+    assert type_at(door, 10, 1.0) is RegionType.F2
+    (line,) = [ln for ln in door.lines if ln.wall_id == 'a']
+    assert line.doors == [((9.5, 0.0), (10.5, 0.0))] and line.length == pytest.approx(20.0)
+    # a 2 m gap is an opening (a corridor's width): two lines, 3F where both are in range
+    gap = model_of([{'id': 'a', 'points': [[0, 0], [9.0, 0]]},
+                    {'id': 'b', 'points': [[11.0, 0], [20, 0]]}, far], start=(10, 1))
     assert type_at(gap, 10, 1.0) is RegionType.F3
+    # a gap that another wall crosses is no door
+    crossed = model_of([{'id': 'a', 'points': [[0, 0], [9.5, 0]]},
+                        {'id': 'b', 'points': [[10.5, 0], [20, 0]]},
+                        {'id': 'x', 'points': [[10.0, -3.0], [10.0, 0.5]]}, far], start=(5, 1))
+    assert not any(ln.doors for ln in crossed.lines)
+
+
+def test_duplicate_and_overlapping_collinear_walls_merge_into_one_line():
+    far = {'id': 'far', 'points': [[0, 12], [20, 12]]}
+    m = model_of([{'id': 'a', 'points': [[0, 0], [12, 0]]},
+                  {'id': 'b', 'points': [[8, 0], [20, 0]]},
+                  {'id': 'a_again', 'points': [[20, 0], [0, 0]]}, far], start=(10, 1))
+    assert len(m.lines) == 2
+    assert type_at(m, 10, 1.0) is RegionType.F2
+    assert type_at(m, 10, 1.0) is type_at(model_of([{'id': 'a', 'points': [[0, 0], [20, 0]]},
+                                                    far], start=(10, 1)), 10, 1.0)
+
+
+def test_a_wall_hidden_behind_another_wall_does_not_count():
+    # a hallway 2 m wide (1F); behind its north wall, 0.3 m away, a short partition the robot
+    # cannot see: without visibility it would make the hallway 3F
+    walls = [{'id': 'south', 'points': [[0, 0], [30, 0]]},
+             {'id': 'north', 'points': [[0, 2.0], [30, 2.0]]},
+             {'id': 'behind', 'points': [[14, 2.3], [16, 2.3]]},
+             {'id': 'partition', 'points': [[15, 2.0], [15, 5.0]]}]
+    seen = model_of(walls, start=(15, 1))
+    assert type_at(seen, 15, 1.0) is RegionType.F1
+    doc = {'name': 'synthetic', 'robot_start': [15, 1], 'walls': walls}
+    blind = build_model(parse_map(doc), R, D, RES, TypingRules(visibility=False), 0.02)
+    assert type_at(blind, 15, 1.0) is RegionType.F3
 
 
 def test_a_corner_is_3f_and_a_hallway_narrower_than_d_max_is_1f():
@@ -173,6 +210,18 @@ def test_settings_refuse_bad_values_naming_the_entry(tmp_path):
     with pytest.raises(SettingsError, match='route: unknown key'):
         load_settings(bad)
     assert math.isfinite(good.route.turn_deg)
+    assert good.typing.visibility is True and good.typing.door_gap == 1.5
+    for old, new, message in [('visibility: true', 'visibility: 1', r'regions\.visibility: 1 '
+                                                                    r'is not true or false'),
+                              ('door_gap: 1.5', 'door_gap: -0.5', r'regions\.door_gap: -0\.5 '
+                                                                  r'must be non-negative'),
+                              ('max_cells: 4000000', 'max_cells: 0', r'raster\.max_cells: 0 '
+                                                                     r'must be positive'),
+                              ('narrow_portal: 2.5', 'narrow_portal: .nan', 'narrow_portal')]:
+        assert old in text, old
+        bad.write_text(text.replace(old, new))
+        with pytest.raises(SettingsError, match=message):
+            load_settings(bad)
 
 
 def test_label_bounds_are_each_labels_cell_bounding_box():

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from bumpers_ros.paths import config_path, map_path
-from bumpers_ros.route.raster import segment_distance
 from bumpers_ros.route.spatial import build_model
 from bumpers_ros.world import load_map, load_robot
 
@@ -27,7 +26,7 @@ def model(request):
 
 
 def line_distances(model, px, py):
-    return np.stack([segment_distance(px, py, ln.a, ln.b) for ln in model.lines], axis=1)
+    return np.stack([ln.distance(px, py) for ln in model.lines], axis=1)
 
 
 def test_sampled_points_are_nearer_their_own_edge_than_any_other(model):

@@ -85,7 +85,9 @@ def test_simulator_node_interface(nodes, ros):
     r = sonar[-1]
     assert r.max_range == pytest.approx(0.45 / math.sin(math.radians(10)), rel=1e-6)
     assert r.field_of_view == pytest.approx(math.radians(20), rel=1e-6)
-    assert r.min_range <= r.range <= r.max_range and r.header.frame_id == 'sonar_link'
+    # REP 117: an echo lies in [min_range, max_range]; no return is +inf
+    assert (r.min_range <= r.range <= r.max_range or r.range == math.inf) \
+        and r.header.frame_id == 'sonar_link'
 
     # malformed commands are reported and ignored; the node keeps serving
     pub.publish(cmd(['wheel'], velocity=[0.1]))

@@ -54,14 +54,15 @@ def test_plans_in_schedule_out_and_unknown_domain_is_an_event(nodes, ros):
     events = ros.collect(String, '/bumpers/events')
     plans = ros.publisher(String, '/bumpers/plans', latched=True)
     _ready(ros, plans)
-    robot = {'domain': 'robot', 'name': 'goal-7', 'tasks': [{'name': 'follow-wall'}]}
+    robot = {'domain': 'robot', 'name': 'goal-7',
+             'tasks': [{'name': 'follow-wall', 'requires': {'sonar': 1}}]}
     plans.publish(String(data=json.dumps({'schema': 'bumpers/plans/1', 'goal_id': 'g7',
                                           'problem': robot})))
     assert ros.wait_for(lambda: any(d['kind'] == 'bad_problem' for d in
                                     _payloads(events, 'bumpers/event/1')), 20.0), \
         nodes.output(proc)
     event = [d for d in _payloads(events, 'bumpers/event/1') if d['kind'] == 'bad_problem'][0]
-    assert "unknown domain 'robot'" in event['message'] and event['goal_id'] == 'g7'
+    assert 'requires.sonar' in event['message'] and event['goal_id'] == 'g7'
     plans.publish(String(data='{"schema": "bumpers/plans/1", "goal_id": '))   # broken JSON
     assert ros.wait_for(lambda: any(d['kind'] == 'malformed_message' for d in
                                     _payloads(events, 'bumpers/event/1')), 20.0)

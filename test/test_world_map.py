@@ -280,3 +280,17 @@ def test_point_in_wall(tmp_path):
     assert m.point_in_wall(5.2, 1.2)                   # inside the pillar
     assert m.point_in_wall(3.0, 0.1, clearance=0.2)    # too near the south wall
     assert not m.point_in_wall(3.0, 1.5, clearance=0.2)
+
+
+def test_duplicate_and_overlapping_collinear_walls_are_warned_about(tmp_path):
+    assert load_map(write(tmp_path, GOOD)).warnings == ()
+    doc = {'robot_start': [1, 1], 'walls': [
+        {'id': 'south', 'points': [[0, 0], [10, 0]]},
+        {'id': 'south_copy', 'points': [[10, 0], [4, 0]]},       # overlaps 6 m, reversed
+        {'id': 'touching', 'points': [[10, 0], [12, 0]]},        # meets end to end: fine
+        {'id': 'parallel', 'points': [[0, 0.5], [10, 0.5]]},     # not collinear: fine
+        {'id': 'box', 'polygon': [[5, 2], [6, 2], [6, 3], [5, 3]]}]}
+    m = parse_map(doc, 'dup.yaml')
+    assert len(m.warnings) == 1
+    (text,) = m.warnings
+    assert text.startswith('dup.yaml: walls south and south_copy') and 'overlap by 6.000 m' in text

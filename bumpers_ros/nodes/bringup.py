@@ -2,7 +2,10 @@
 
 ``bringup [--map FILE] [--seed N] [--real-time-factor X] [--gui]`` runs every node executable
 installed beside it, in pipeline order, with the shared parameters, and stops them all (by PID)
-on Ctrl-C, SIGTERM or when one of them dies.
+on Ctrl-C, SIGTERM or when one of them dies. The children die with bringup even when it is
+killed with SIGKILL (``children.die_with_parent``). Exit status: 0 after Ctrl-C or SIGTERM, a
+child's exit code when it ended on its own, 128 + N when signal N ended it (as a shell says).
+An unset or empty ROS_AUTOMATIC_DISCOVERY_RANGE is set to LOCALHOST for the children.
 """
 
 import argparse
@@ -13,6 +16,8 @@ import subprocess
 import sys
 import time
 from typing import Dict, List, Optional, Sequence
+
+from bumpers_ros.nodes.children import describe_exit, die_with_parent
 
 # Pipeline order (DESIGN.md section 1): the simulator first so /clock exists for the others.
 NODES = ('simulator', 'route_planner', 'plan_instantiator', 'task_scheduler',
@@ -33,16 +38,23 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+def installed_nodes(exe_dir, sim: bool = True) -> List[str]:
+    """List the node executables installed in ``exe_dir``, in pipeline order (bringup, launch).
+
+    A node not written yet is not installed and is left out; once every node exists, all of
+    them start. ``sim=False`` leaves the simulator out.
+    """
+    exe_dir = Path(exe_dir)
+    return [name for name in NODES if (sim or name != 'simulator')
+            and (exe_dir / name).is_file() and os.access(exe_dir / name, os.X_OK)]
+
+
 def node_commands(args: argparse.Namespace) -> Dict[str, List[str]]:
     """Build the command line of each installed node, with its ``--ros-args`` parameters."""
     exe_dir = Path(args.exe_dir)
     commands = {}
-    for name in NODES:
-        if name == 'simulator' and args.no_sim:
-            continue
+    for name in installed_nodes(exe_dir, sim=not args.no_sim):
         exe = exe_dir / name
-        if not exe.is_file():
-            continue
         params = {'map': args.map, 'seed': str(args.seed)}
         if name == 'simulator':
             params['real_time_factor'] = repr(float(args.real_time_factor))
@@ -70,9 +82,19 @@ def stop(procs: Dict[str, subprocess.Popen], timeout: float = 5.0) -> None:
             proc.wait()
 
 
+def exit_status(code: int) -> int:
+    """Bringup's exit status for a child that ended with ``code``: 128 + N for signal N."""
+    if code < 0:
+        return 128 + (-code)
+    return code or 1
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parse_args(argv)
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if not os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '').strip():
+        # unset or empty: LOCALHOST (an empty value would reach the children as "" and send
+        # discovery traffic off the machine)
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     commands = node_commands(args)
     if not commands:
         print(f'bringup: no node executables found in {args.exe_dir}', file=sys.stderr)
@@ -86,14 +108,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     code = 0
     try:
         for name, cmd in commands.items():
-            procs[name] = subprocess.Popen(cmd)
+            procs[name] = subprocess.Popen(cmd, preexec_fn=die_with_parent)
             print(f'bringup: started {name} (pid {procs[name].pid})', flush=True)
         while True:
             for name, proc in procs.items():
                 if proc.poll() is not None:
-                    print(f'bringup: {name} exited with code {proc.returncode}; stopping all',
-                          file=sys.stderr, flush=True)
-                    return proc.returncode or 1
+                    print(f'bringup: {name} (pid {proc.pid}) {describe_exit(proc.returncode)};'
+                          ' stopping all', file=sys.stderr, flush=True)
+                    return exit_status(proc.returncode)
             time.sleep(0.2)
     except KeyboardInterrupt:
         pass

@@ -6,6 +6,7 @@ import sys
 import time
 from typing import Callable, Optional
 
+from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -13,7 +14,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import String
 
 from bumpers_ros import paths
-from bumpers_ros.payload import decode, encode, PayloadError
+from bumpers_ros.payload import clip, decode, encode, MAX_ECHO, PayloadError
 
 EVENT_SCHEMA = 'bumpers/event/1'
 EVENTS_TOPIC = '/bumpers/events'
@@ -28,11 +29,32 @@ EVENTS_QOS = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
 SENSOR_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+# Services queue requests server-side: the default depth 10 silently drops a burst (4 clients x
+# 50 parallel requests got 11 answers); every request must be answered (issue 7, item 11).
+SERVICE_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+
+
+def read_only(description: str = '') -> ParameterDescriptor:
+    """Descriptor of a parameter read once at start: ``ros2 param set`` is refused."""
+    text = f'{description}; ' if description else ''
+    return ParameterDescriptor(read_only=True,
+                               description=text + 'read at start: restart the node to change it')
 
 
 def yaw_of(q) -> float:
-    """Return the yaw (rad) of a geometry_msgs Quaternion; the robot is planar."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    """Return the yaw (rad) of a geometry_msgs Quaternion; the robot is planar.
+
+    The quaternion is normalised first, so a finite but huge one (1e200) gives its yaw, not
+    NaN; a zero or non-finite one gives NaN (callers refuse it).
+    """
+    scale = max(abs(q.x), abs(q.y), abs(q.z), abs(q.w))
+    if not (math.isfinite(scale) and scale > 0.0):
+        return math.nan
+    x, y, z, w = q.x / scale, q.y / scale, q.z / scale, q.w / scale
+    n2 = x * x + y * y + z * z + w * w
+    return math.atan2(2.0 * (w * z + x * y), n2 - 2.0 * (y * y + z * z))
 
 
 def set_yaw(q, yaw: float) -> None:
@@ -42,9 +64,14 @@ def set_yaw(q, yaw: float) -> None:
 
 
 def event_payload(node: str, level: str, kind: str, message: str, **extra) -> str:
-    """Return the JSON text of one ``bumpers/event/1`` event."""
-    return encode(EVENT_SCHEMA, node=node, level=level, kind=kind, message=message,
-                  stamp=time.time(), **extra)
+    """Return the JSON text of one ``bumpers/event/1`` event.
+
+    Echoed input is bounded (:func:`bumpers_ros.payload.clip`: a 10 MB joint name must not make
+    a 20 MB event) and non-finite numbers become null, so an event can never fail to encode.
+    """
+    return encode(EVENT_SCHEMA, node=node, level=level, kind=kind,
+                  message=clip(str(message), 4 * MAX_ECHO), stamp=time.time(),
+                  **{k: clip(v) for k, v in extra.items()})
 
 
 class BumpersNode(Node):
@@ -55,10 +82,13 @@ class BumpersNode(Node):
 
     def __init__(self, name: str, **kwargs):
         super().__init__(name, **kwargs)
-        self.declare_parameter('map', paths.DEFAULT_MAP)
-        self.declare_parameter('robot', paths.DEFAULT_ROBOT)
-        self.declare_parameter('plan_library', paths.DEFAULT_PLAN_LIBRARY)
-        self.declare_parameter('seed', 0)
+        # read once at start: `ros2 param set` is refused with the reason instead of
+        # reporting success and changing nothing (issue 7, item 8)
+        self.declare_parameter('map', paths.DEFAULT_MAP, read_only('map YAML'))
+        self.declare_parameter('robot', paths.DEFAULT_ROBOT, read_only('robot YAML'))
+        self.declare_parameter('plan_library', paths.DEFAULT_PLAN_LIBRARY,
+                               read_only('TSL plan library'))
+        self.declare_parameter('seed', 0, read_only('seed of every random draw'))
         self._events = self.create_publisher(String, EVENTS_TOPIC, EVENTS_QOS)
 
     def map_file(self):
@@ -76,7 +106,7 @@ class BumpersNode(Node):
     def event(self, level: str, kind: str, message: str, **extra) -> None:
         """Log and publish an event on ``/bumpers/events`` (level: info, warn, error)."""
         # rclpy fixes a call site's severity on first use: one logging line per level.
-        text = f'[{kind}] {message}'
+        text = f'[{kind}] {clip(str(message), 4 * MAX_ECHO)}'
         if level == 'error':
             self.get_logger().error(text)
         elif level == 'warn':
@@ -92,7 +122,7 @@ class BumpersNode(Node):
             return decode(msg.data, schema, required)
         except PayloadError as exc:
             self.event('error', 'malformed_message', f'{topic}: {exc}', topic=topic,
-                       received=msg.data[:500])
+                       received=msg.data)
             return None
 
 

@@ -6,10 +6,11 @@ Services (nav_msgs/srv/GetPlan):
   ``bumpers/route/1``, a new goal id each time) for the execution nodes; answer with the Path.
 * ``/route_planner/plan_route``: plan only; nothing is published or executed.
 
-A refused query (start or goal not finite, outside the map, inside a wall, unreachable, a frame
-other than ``map``) answers an empty Path and publishes the reason on ``/bumpers/events``. A
-start with an empty frame id and a zero pose means the map's ``robot_start``; the request's
-``tolerance`` lets an obstructed goal move that far to free space.
+A refused query (start or goal not finite, outside the map, inside a wall, outside the
+building, start = goal, unreachable, a bad tolerance, a frame other than ``map``) answers an
+empty Path and publishes the reason on ``/bumpers/events``. A start with an empty frame id
+and a zero pose means the map's ``robot_start``; the request's ``tolerance`` lets an
+obstructed goal move to the nearest free point within that distance (``inf``: any).
 
 Also publishes, latched: ``/map`` (nav_msgs/OccupancyGrid of the walls) and
 ``/route_planner/regions`` (visualization_msgs/MarkerArray: regions filled by type
@@ -33,10 +34,12 @@ from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from bumpers_ros import paths
-from bumpers_ros.nodes.common import BumpersNode, LATCHED, run, set_yaw, StartupError
+from bumpers_ros.nodes.common import (BumpersNode, LATCHED, run, SERVICE_QOS, set_yaw,
+                                      StartupError)
 from bumpers_ros.payload import encode
 from bumpers_ros.route.outline import border_segments, label_boxes
-from bumpers_ros.route.planner import Route, ROUTE_SCHEMA, RoutePlanner, RouteRefusal
+from bumpers_ros.route.planner import (Route, ROUTE_SCHEMA, RoutePlanner, RouteRefusal,
+                                       specular_max_incidence)
 from bumpers_ros.route.settings import load_settings, SettingsError
 from bumpers_ros.world import load_map, load_robot, MapError, RobotConfigError
 
@@ -56,9 +59,12 @@ class RoutePlannerNode(BumpersNode):
             robot = load_robot(self.robot_file())
             settings = load_settings(paths.config_path(
                 self.get_parameter('route_config').value))
-            self.planner = RoutePlanner(m, robot.radius, robot.d_max, settings)
+            self.planner = RoutePlanner(m, robot.radius, robot.d_max, settings,
+                                        specular_max_incidence(robot))
         except (MapError, RobotConfigError, SettingsError) as exc:
             raise StartupError(str(exc)) from None
+        for warning in m.warnings:
+            self.get_logger().warning(warning)
         summary = self.planner.model.summary()
         self.get_logger().info(
             f'map {m.name}: {summary["regions"]} regions, {summary["v_areas"]} V-areas, '
@@ -75,8 +81,11 @@ class RoutePlannerNode(BumpersNode):
         self._static_markers = self._region_markers()
         self._map_pub.publish(self._occupancy())
         self._markers_pub.publish(MarkerArray(markers=self._static_markers))
-        self.create_service(GetPlan, '/bumpers/navigate', self._navigate)
-        self.create_service(GetPlan, '/route_planner/plan_route', self._plan_route)
+        # a deep request queue: a burst of parallel requests is answered, not lost (issue 7)
+        self.create_service(GetPlan, '/bumpers/navigate', self._navigate,
+                            qos_profile=SERVICE_QOS)
+        self.create_service(GetPlan, '/route_planner/plan_route', self._plan_route,
+                            qos_profile=SERVICE_QOS)
 
     # -- services ---------------------------------------------------------------------------
 
@@ -102,8 +111,7 @@ class RoutePlannerNode(BumpersNode):
         """Check the request, plan, and draw the route; None (and an event) if refused."""
         try:
             start, goal = self._endpoints(request)
-            tolerance = float(request.tolerance)
-            route = self.planner.plan(start, goal, tolerance if math.isfinite(tolerance) else 0.0)
+            route = self.planner.plan(start, goal, float(request.tolerance))
         except RouteRefusal as exc:
             self.event('warn', 'route_refused', f'{service}: {exc}', reason=exc.kind,
                        service=service)

@@ -14,7 +14,7 @@ import time
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock as RclpyClock, ClockType
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -25,7 +25,7 @@ import yaml
 
 from bumpers_ros import paths
 from bumpers_ros.nodes.common import (BumpersNode, event_payload, EVENTS_QOS, run, SENSOR_QOS,
-                                      set_yaw, StartupError, yaw_of)
+                                      SERVICE_QOS, set_yaw, StartupError, yaw_of)
 from bumpers_ros.sim.simulation import Collision, parse_amounts, Simulation, SonarReading
 from bumpers_ros.world.map import load_map, MapError, Pose2D
 from bumpers_ros.world.robot import load_robot, RobotConfigError
@@ -34,6 +34,11 @@ JOINTS = ('drive_wheel', 'steering', 'head')
 PARAMS_FILE = 'simulator.yaml'
 CLOCK_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                        reliability=ReliabilityPolicy.RELIABLE)
+MAX_STEPS_PER_TICK = 500           # steps one wall tick may run (the node keeps serving)
+# Parameters `ros2 param set` may change while the node runs (checked by _on_set_parameters);
+# every other one is read at start and declared read-only (issue 7, item 8).
+RUNTIME = {'real_time_factor': (0.0, False), 'state_rate': (0.0, False),
+           'sonar_rate': (0.0, True)}    # name: (low, low allowed)
 
 
 def node_defaults() -> dict:
@@ -46,6 +51,15 @@ def stamp(t: float) -> Time:
     """Convert sim seconds to a builtin_interfaces/Time."""
     sec = int(math.floor(t))
     return Time(sec=sec, nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
+
+
+def sonar_range(r: SonarReading) -> float:
+    """Return a reading's Range.range by REP 117: +inf for no return (max_range is an echo).
+
+    A wall echo clamped to max_range (D_max) is a reading of max_range; only a ping that
+    heard nothing reads +inf, so the two can never be confused.
+    """
+    return math.inf if r.kind == 'none' else float(r.range)
 
 
 def parse_command(msg: JointState, fast: float) -> dict:
@@ -98,7 +112,9 @@ class SimulatorNode(BumpersNode):
         for name, value in defaults.items():
             # numbers may be written 50 or 50.0 on the command line: checked below instead
             numeric = isinstance(value, float)
-            self.declare_parameter(name, value, ParameterDescriptor(dynamic_typing=numeric))
+            self.declare_parameter(name, value, ParameterDescriptor(
+                dynamic_typing=numeric, read_only=name not in RUNTIME,
+                description='' if name in RUNTIME else 'read at start: restart to change it'))
         get = lambda n: self.get_parameter(n).value  # noqa: E731
         for name in ('real_time_factor', 'wall_period', 'state_rate', 'step'):
             value = get(name)
@@ -134,7 +150,8 @@ class SimulatorNode(BumpersNode):
         self.create_subscription(Empty, '/robot/ping', self.on_ping, SENSOR_QOS)
         self.create_subscription(PoseWithCovarianceStamped, '/initialpose', self.on_initialpose,
                                  SENSOR_QOS)
-        self.create_service(Trigger, '/sim/reset', self.on_reset)
+        self.create_service(Trigger, '/sim/reset', self.on_reset, qos_profile=SERVICE_QOS)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
 
         amounts_text = ', '.join(f'{k}={v:+.3f} m' for k, v in self.sim.amounts.items()) or 'none'
         s = self.sim.start
@@ -150,6 +167,28 @@ class SimulatorNode(BumpersNode):
         # the sim is the clock: it ticks on the steady wall clock even if use_sim_time is set
         self.timer = self.create_timer(float(get('wall_period')), self.on_tick,
                                        clock=RclpyClock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        """Apply real_time_factor, state_rate and sonar_rate at run time, or say why not."""
+        for p in params:
+            if p.name not in RUNTIME:
+                continue
+            low, low_ok = RUNTIME[p.name]
+            v = p.value
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                    or v < low or (v == low and not low_ok):
+                rel = '>=' if low_ok else '>'
+                return SetParametersResult(
+                    successful=False, reason=f'{p.name}: {v!r} must be a finite number {rel} '
+                                             f'{low:g}')
+        for p in params:
+            if p.name == 'real_time_factor':
+                self.rtf = float(p.value)
+            elif p.name == 'state_rate':
+                self.state_period = 1.0 / float(p.value)
+            elif p.name == 'sonar_rate':
+                self.sim.set_sonar_rate(float(p.value))
+        return SetParametersResult(successful=True)
 
     # --- inputs -------------------------------------------------------------------------
     def on_cmd(self, msg: JointState) -> None:
@@ -171,13 +210,20 @@ class SimulatorNode(BumpersNode):
                        f'/initialpose: needs frame map and finite values (frame {frame!r}); '
                        'ignored', topic='/initialpose')
             return
-        pose = Pose2D(p.x, p.y, yaw_of(q))
-        if self.sim.place(pose):
+        yaw = yaw_of(q)
+        if not math.isfinite(yaw):
+            self.event('error', 'malformed_message',
+                       '/initialpose: the orientation is a zero quaternion; ignored',
+                       topic='/initialpose')
+            return
+        pose = Pose2D(p.x, p.y, yaw)
+        refused = self.sim.place_error(pose)
+        if refused is None:
             self.event('info', 'placed', f'robot placed at ({pose.x:.3f}, {pose.y:.3f}, '
                        f'{pose.yaw:.3f})', pose=list(pose))
         else:
-            self.event('warn', 'place_refused', f'/initialpose ({pose.x:.3f}, {pose.y:.3f}) '
-                       'would put the robot body in a wall; ignored', pose=list(pose))
+            self.event('warn', 'place_refused', f'/initialpose: {refused}; ignored',
+                       pose=list(pose))
         self._publish_state()
 
     def on_reset(self, _req, resp):
@@ -196,6 +242,8 @@ class SimulatorNode(BumpersNode):
         self._last = now
         n = int(self._budget / self.sim.dt + 1e-9)
         self._budget -= n * self.sim.dt
+        if n > MAX_STEPS_PER_TICK:     # a huge real_time_factor: run behind, stay responsive
+            n, self._budget = MAX_STEPS_PER_TICK, 0.0
         for _ in range(n):
             for ev in self.sim.step():
                 if isinstance(ev, SonarReading):
@@ -245,7 +293,7 @@ class SimulatorNode(BumpersNode):
         msg.field_of_view = float(r.field_of_view)
         msg.min_range = float(self.sim.model.sonar_min_range)
         msg.max_range = float(r.max_range)
-        msg.range = float(r.range)
+        msg.range = sonar_range(r)
         self.pub_sonar.publish(msg)
 
     def _publish_collision(self, c: Collision) -> None:

@@ -88,7 +88,8 @@ def search_graph(model: SpatialModel, w: SearchWeights):
     for v in model.vregions:
         links.append([(nb, p.point, w.v_region_change
                        + (w.region_change if model.vregions[nb].region != v.region else 0.0)
-                       + (w.wall_change if model.vregions[nb].line != v.line else 0.0))
+                       + (w.wall_change if model.vregions[nb].line != v.line else 0.0)
+                       + (w.narrow_portal if p.length < w.narrow_width else 0.0))
                       for nb, p in v.neighbours.items()])
     graph = (rate, orienting, is3f, is0f, links)
     model._search_graph = (w, graph)

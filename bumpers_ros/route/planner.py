@@ -5,7 +5,8 @@
     route.payload(goal_id='g1')                        # the bumpers/route/1 document
 
 Refusals (:class:`RouteRefusal`) carry a ``kind`` the node reports on /bumpers/events:
-``not_finite``, ``outside_map``, ``in_wall``, ``unreachable``.
+``bad_point``, ``bad_tolerance``, ``not_finite``, ``outside_map``, ``in_wall``,
+``outside_building``, ``already_there``, ``unreachable``.
 
 The ``bumpers/route/1`` payload (docs/route.md has every field)::
 
@@ -15,9 +16,10 @@ The ``bumpers/route/1`` payload (docs/route.md has every field)::
                wall {id, line, edges, geometry [[x, y], [x, y]], side left|right, distance},
                width, min_width, length, min_length, max_length,
                entry {x, y, yaw}, exit {x, y, yaw},
-               landmark {kind far_wall|corner|opening|region_change|goal, distance, bounds,
-                         side, n, wall, openings [...]},
-               openings {left: [...], right: [...]}, v_areas [...], path [[x, y]...]}]
+               landmark {kind far_wall|corner|opening|door|region_change|goal, distance,
+                         bounds, side, n, wall, incidence_deg, openings [...], doors [...]},
+               openings {left: [...], right: [...]}, doors {left: [...], right: [...]},
+               v_areas [...], path [[x, y]...]}]
 """
 
 from dataclasses import dataclass
@@ -26,6 +28,8 @@ import time
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
+from shapely.geometry import Point
+from shapely.ops import nearest_points, unary_union
 
 from bumpers_ros.route.centerline import route_through, wall_tree
 from bumpers_ros.route.conduit import Conduit, find_conduit, search_graph
@@ -101,15 +105,70 @@ class Route:
         }
 
 
+RELAX_MARGIN = 1e-3      # m: a relaxed goal lies this far beyond the walls grown by R
+
+
+def _point(what: str, p) -> Tuple[float, float]:
+    """Read an (x, y) pair (a sequence of two real numbers) or raise RouteRefusal."""
+    try:
+        if isinstance(p, (str, bytes)) or len(p) < 2:
+            raise TypeError
+        x, y = p[0], p[1]
+        if any(isinstance(v, (bool, str, bytes)) for v in (x, y)):
+            raise TypeError
+        return float(x), float(y)
+    except (TypeError, ValueError, IndexError, KeyError, OverflowError):
+        shown = repr(p)
+        shown = shown if len(shown) <= 80 else shown[:77] + '...'
+        raise RouteRefusal('bad_point', f'{what} {shown} is not an (x, y) pair of numbers') \
+            from None
+
+
+def _tolerance(tolerance) -> float:
+    """Check a GetPlan tolerance: a non-negative number of metres (inf: any distance)."""
+    if isinstance(tolerance, (bool, str, bytes)):
+        raise RouteRefusal('bad_tolerance', f'tolerance {tolerance!r} is not a number')
+    try:
+        t = float(tolerance)
+    except (TypeError, ValueError, OverflowError):
+        raise RouteRefusal('bad_tolerance', f'tolerance {tolerance!r} is not a number') from None
+    if math.isnan(t) or t < 0:
+        raise RouteRefusal('bad_tolerance', f'tolerance {t} must be a non-negative number of '
+                           f'metres (or inf)')
+    return t
+
+
+def specular_max_incidence(robot) -> float:
+    """Return the robot file's sonar.specular_max_incidence_deg in radians (90 if absent)."""
+    value = robot.sonar.get('specular_max_incidence_deg', 90.0)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 90:
+        return math.pi / 2
+    return math.radians(value)
+
+
+def _span(m: SpatialModel) -> Tuple[float, float]:
+    r = m.raster
+    return r.nx * r.res, r.ny * r.res
+
+
 class RoutePlanner:
     """Regions, V-areas and V-regions of one map (built once) and the route queries on them."""
 
     def __init__(self, m: Map, radius: float, d_max: float,
-                 settings: Optional[Settings] = None):
+                 settings: Optional[Settings] = None,
+                 specular_max_incidence: float = math.pi / 2):
+        """Preprocess ``m`` for a robot of radius R and sonar range D_max (2.2.2).
+
+        ``specular_max_incidence`` (rad, the robot file's sonar
+        ``specular_max_incidence_deg``): a wall marked specular ends a segment as a landmark
+        only if the ray ahead meets it closer to its normal than this (else no echo).
+        """
         self.settings = settings_or_default(settings)
         t0 = time.perf_counter()
         self.model = build_model(m, radius, d_max, self.settings.resolution,
-                                 self.settings.typing, self.settings.min_v_region_area)
+                                 self.settings.typing, self.settings.min_v_region_area,
+                                 self.settings.max_cells)
+        self.model.specular_max_incidence = float(specular_max_incidence)
         search_graph(self.model, self.settings.search)    # built here, not by the 1st query
         wall_tree(self.model)
         self.preprocess_seconds = time.perf_counter() - t0
@@ -118,9 +177,9 @@ class RoutePlanner:
     def map(self) -> Map:
         return self.model.map
 
-    def check_point(self, what: str, p: Sequence[float]) -> Tuple[int, int]:
+    def check_point(self, what: str, p) -> Tuple[int, int]:
         """Validate a start or goal; return its free cell or raise RouteRefusal."""
-        x, y = float(p[0]), float(p[1])
+        x, y = _point(what, p)
         if not (math.isfinite(x) and math.isfinite(y)):
             raise RouteRefusal('not_finite', f'{what} ({x}, {y}) is not a finite point')
         m = self.model
@@ -134,15 +193,36 @@ class RoutePlanner:
         cell = m.nearest_free_cell(x, y, 2 * m.raster.res)
         if cell is None:
             raise RouteRefusal('in_wall', f'{what} ({x:g}, {y:g}) has no free space around it')
+        if m.is_outside(cell):
+            raise RouteRefusal('outside_building', f'{what} ({x:g}, {y:g}) lies outside the '
+                               f'building: its free space reaches the edge of the map '
+                               f'{m.map.name}, which the walls enclose elsewhere')
         return cell
 
-    def relax_goal(self, goal: Sequence[float], tolerance: float) -> Tuple[float, float]:
-        """Move an obstructed goal to the nearest free point within ``tolerance`` (GetPlan)."""
+    def relax_goal(self, goal, tolerance: float) -> Tuple[float, float]:
+        """Move an obstructed goal to the nearest free point within ``tolerance`` (GetPlan).
+
+        The nearest free point is exact (on the walls grown by R, 1 mm beyond), found with
+        shapely among the walls within ``tolerance + R``; where it is not usable (outside
+        the building, between cells) the nearest free cell centre within reach is taken.
+        """
         m = self.model
-        x, y = float(goal[0]), float(goal[1])
+        x, y = _point('goal', goal)
+        reach = tolerance if math.isfinite(tolerance) else math.hypot(*_span(m))
+        near = [m.map.walls[i] for i in m.map._wall_index.query(
+            Point(x, y), predicate='dwithin', distance=reach + m.radius)]
+        if near:
+            grown = unary_union([w.geometry for w in near]).buffer(m.radius + RELAX_MARGIN,
+                                                                   quad_segs=32)
+            q, _ = nearest_points(grown.boundary, Point(x, y))
+            if math.hypot(q.x - x, q.y - y) <= tolerance:
+                try:
+                    self.check_point('goal', (q.x, q.y))
+                    return float(q.x), float(q.y)
+                except RouteRefusal:
+                    pass
         r = m.raster
-        k = int(math.ceil(tolerance / r.res)) + 1
-        j, i = r.cell_of(x, y)
+        k = int(math.ceil(min(reach, math.hypot(*_span(m))) / r.res)) + 1
         jc = min(max(int((y - r.y0) / r.res), 0), r.ny - 1)
         ic = min(max(int((x - r.x0) / r.res), 0), r.nx - 1)
         j0, j1 = max(0, jc - k), min(r.ny, jc + k + 1)
@@ -152,9 +232,14 @@ class RoutePlanner:
             cx = r.x0 + (ii + i0 + 0.5) * r.res
             cy = r.y0 + (jj + j0 + 0.5) * r.res
             d = np.hypot(cx - x, cy - y)
-            best = int(np.argmin(d))
-            if d[best] <= tolerance:
-                return float(cx[best]), float(cy[best])
+            for best in np.argsort(d)[:64]:
+                if d[best] > tolerance:
+                    break
+                try:
+                    self.check_point('goal', (cx[best], cy[best]))
+                    return float(cx[best]), float(cy[best])
+                except RouteRefusal:
+                    continue
         raise RouteRefusal('in_wall', f'goal ({x:g}, {y:g}) lies inside a wall or closer than '
                            f'the robot radius {m.radius:.3f} m to one, and no free point lies '
                            f'within the tolerance {tolerance:g} m')
@@ -167,15 +252,20 @@ class RoutePlanner:
         """
         t0 = time.perf_counter()
         m = self.model
+        tolerance = _tolerance(tolerance)
         a = self.check_point('start', start)
         try:
             b = self.check_point('goal', goal)
         except RouteRefusal as exc:
-            if exc.kind != 'in_wall' or not tolerance > 0 or not math.isfinite(tolerance):
+            if exc.kind != 'in_wall' or not tolerance > 0:
                 raise
             goal = self.relax_goal(goal, tolerance)
             b = self.check_point('goal', goal)
-        s, g = (float(start[0]), float(start[1])), (float(goal[0]), float(goal[1]))
+        s, g = _point('start', start), _point('goal', goal)
+        if math.dist(s, g) < m.raster.res:
+            raise RouteRefusal('already_there', f'start ({s[0]:g}, {s[1]:g}) and goal '
+                               f'({g[0]:g}, {g[1]:g}) are {math.dist(s, g):.3f} m apart, '
+                               f'less than one raster cell ({m.raster.res:g} m): no route')
         if m.component[a] != m.component[b]:
             raise RouteRefusal('unreachable', f'goal ({g[0]:g}, {g[1]:g}) cannot be reached '
                                f'from ({s[0]:g}, {s[1]:g}): no free passage at least '

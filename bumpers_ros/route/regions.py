@@ -17,7 +17,7 @@ Consecutive collinear edges of one wall count as one line (see :mod:`raster`).
 from dataclasses import dataclass, field
 import enum
 import math
-from typing import List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 from shapely.geometry.base import BaseGeometry
@@ -43,6 +43,8 @@ class TypingRules:
 
     long_wall_factor: float = 1.0
     parallel_tolerance_deg: float = 10.0
+    door_gap: float = 1.5
+    visibility: bool = True
 
 
 @dataclass
@@ -62,7 +64,20 @@ class Region:
     centroid: Tuple[float, float] = (0.0, 0.0)
     v_regions: List[int] = field(default_factory=list)
     walls: Tuple[str, ...] = ()
-    polygon: Optional[BaseGeometry] = None
+    polygon_source: Optional[Callable[[], None]] = field(default=None, repr=False,
+                                                         compare=False)
+    _polygon: Optional[BaseGeometry] = field(default=None, repr=False, compare=False)
+
+    @property
+    def polygon(self) -> Optional[BaseGeometry]:
+        """The region's exact outline, built (for every region at once) on first request."""
+        if self._polygon is None and self.polygon_source is not None:
+            self.polygon_source()
+        return self._polygon
+
+    @polygon.setter
+    def polygon(self, value: Optional[BaseGeometry]) -> None:
+        self._polygon = value
 
 
 def classify(lines: Sequence[Line], point: Tuple[float, float], d_max: float,

@@ -1,17 +1,20 @@
 """Route segments: stretches of one feedback type with what the instantiator needs (DESIGN 6).
 
 The route is sampled every raster cell; each sample takes the type of its V-region and the
-line of its V-area. Runs of equal (type, line) shorter than ``min_run`` join their longer
-neighbour (V-region borders are ragged). A 3F run between two 1F/2F runs that follow the same
-wall is absorbed into one wall-following segment (the robot keeps following the wall past an
-opening; the opening is one of the segment's landmarks, Figure 1.9). Then neighbouring runs of
-one feedback type merge: 1F/2F per followed wall, every 3F run, every 0F run.
+line of its V-area (in 1F: its hallway's pair of lines, whose two walls the sonar cannot tell
+apart). Runs of equal (type, key) shorter than ``min_run`` join their longer neighbour
+(V-region borders are ragged). A 3F run between two 1F/2F runs that share a wall is absorbed
+into one wall-following segment (the robot keeps following the wall past an opening or a
+door; it is one of the segment's landmarks, Figure 1.9). Then neighbouring runs of one
+feedback type merge: 1F/2F sharing a wall, every 3F run, every 0F run.
 
 Each segment carries (``Segment.as_dict`` is the ``bumpers/route/1`` form, docs/route.md):
 type, V-regions and regions, the V-area wall (id, edges, geometry, side, distance), width,
 length and its bounds, entry and exit poses, the openings seen on each side, and the landmark
 that ends it: ``far_wall``, ``opening`` (n-th on the left/right, with every opening's position
-bounds), ``corner``, ``region_change`` or ``goal``.
+bounds), ``door`` (n-th door on a side), ``corner``, ``region_change`` or ``goal``. Every one
+is observable from the segment's end: a wall ahead is found by a ray along the direction of
+travel there and counts only within D_max (and, if specular, at a small enough incidence).
 
 Length bounds (seed sections 2.3, 2.7.10): a segment ends at a region border, which moves
 with the lines that come into or go out of range across it (the last segment: with the goal),
@@ -33,6 +36,7 @@ from bumpers_ros.route.spatial import SpatialModel
 
 Point2 = Tuple[float, float]
 WALL_FOLLOWING = (RegionType.F1, RegionType.F2)
+DOOR_MATCH = 0.3     # m: an opening whose centre lies this close to a map door's gap is it
 
 
 @dataclass
@@ -57,6 +61,8 @@ class Opening:
     bounds: Tuple[float, float]
     complete: bool
     jambs: List[Point2] = field(default_factory=list)
+    door: Optional[dict] = None       # the map door it is (wall, line, gap ends), if it is one
+    door_n: int = 0                   # its number among the doors on that side (1, 2, ...)
 
     @property
     def width(self) -> float:
@@ -72,7 +78,11 @@ class Opening:
                 'width': round(self.width, 3),
                 'centre': [round(self.centre[0], 3), round(self.centre[1], 3)],
                 'bounds': [round(self.bounds[0], 3), round(self.bounds[1], 3)],
-                'complete': self.complete}
+                'complete': self.complete, 'door': self.door is not None}
+
+    def door_dict(self) -> dict:
+        """Return the door form: the opening's fields, n counted among doors, the map door."""
+        return dict(self.as_dict(), n=self.door_n, opening_n=self.n, **(self.door or {}))
 
 
 @dataclass
@@ -97,6 +107,7 @@ class Segment:
     landmark: dict
     openings: Dict[str, List[Opening]] = field(default_factory=dict)
     v_areas: List[dict] = field(default_factory=list)
+    doors: Dict[str, List[Opening]] = field(default_factory=dict)
 
     @property
     def feedback(self) -> str:
@@ -119,6 +130,7 @@ class Segment:
             'entry': self.entry.as_dict(), 'exit': self.exit.as_dict(),
             'landmark': plain(self.landmark),
             'openings': {k: [o.as_dict() for o in v] for k, v in self.openings.items()},
+            'doors': {k: [o.door_dict() for o in v] for k, v in self.doors.items()},
             'v_areas': self.v_areas,
             'path': [[round(x, 4), round(y, 4)] for x, y in self.path],
         }
@@ -183,9 +195,10 @@ def build_segments(model: SpatialModel, points: Sequence[Point2],
     vr = _vregions_along(model, xy)
     types = np.array([_type_code(model.vregions[v].type) for v in vr])
     lines = np.array([model.vregions[v].line for v in vr])
-    runs = _runs(types, lines)
+    keys, key_lines = _follow_keys(model, vr, types, lines)
+    runs = _runs(types, keys)
     runs = _merge_short(runs, s, opt.min_run)
-    runs = _absorb(runs)
+    runs = _absorb(runs, key_lines)
     bounds = [0.0] + [0.5 * (s[r[3] - 1] + s[r[3]]) for r in runs[:-1]] + [route.length]
     segs: List[Segment] = []
     start_ref: List[Point2] = [tuple(points[0])]
@@ -218,6 +231,25 @@ def _vregions_along(model: SpatialModel, xy: np.ndarray) -> np.ndarray:
     prev = good[np.clip(np.searchsorted(good, idx) - 1, 0, good.size - 1)]
     pick = np.where(np.abs(prev - idx) <= np.abs(nearest - idx), prev, nearest)
     return np.where(vr >= 0, vr, vr[pick])
+
+
+def _follow_keys(model: SpatialModel, vr: np.ndarray, types: np.ndarray,
+                 lines: np.ndarray) -> Tuple[np.ndarray, Dict[int, frozenset]]:
+    """Key each sample by what the robot tracks: its V-area line; in 1F the hallway's pair.
+
+    In a 1F hallway the sonar cannot tell its two walls apart (2.3), so crossing from one
+    wall's V-area to the other's is no new segment: a 1F sample's key is its region's pair
+    of lines (one key per pair, numbered after the lines).
+    """
+    keys = lines.copy()
+    f1 = np.nonzero(types == _type_code(RegionType.F1))[0]
+    pairs: Dict[Tuple[int, ...], int] = {}
+    for k in f1:
+        pair = model.regions[model.vregions[int(vr[k])].region].lines
+        keys[k] = len(model.lines) + pairs.setdefault(pair, len(pairs))
+    key_lines = {int(v): frozenset([int(v)]) for v in np.unique(lines)}
+    key_lines.update({len(model.lines) + n: frozenset(p) for p, n in pairs.items()})
+    return keys, key_lines
 
 
 def _runs(types: np.ndarray, lines: np.ndarray) -> List[list]:
@@ -258,20 +290,35 @@ def _join_equal(runs: List[list], key) -> List[list]:
     return out
 
 
-def _absorb(runs: List[list]) -> List[list]:
-    """3F between two wall-following runs of one wall joins them; then merge by feedback."""
+def _absorb(runs: List[list], key_lines: Dict[int, frozenset]) -> List[list]:
+    """3F between two wall-following runs along one wall joins them; then merge by feedback.
+
+    Two runs are along one wall when their lines share one (a 2F run's line, a 1F run's
+    pair): the robot keeps following that wall past an opening (Figure 1.9).
+    """
     wf = {_type_code(t) for t in WALL_FOLLOWING}
     f3 = _type_code(RegionType.F3)
+
+    def shared(a, b):
+        return a[0] == b[0] and bool(key_lines[a[1]] & key_lines[b[1]])
+
     changed = True
     while changed:
         changed = False
         for k in range(1, len(runs) - 1):
             a, m, b = runs[k - 1], runs[k], runs[k + 1]
-            if m[0] == f3 and a[0] in wf and a[0] == b[0] and a[1] == b[1]:
+            if m[0] == f3 and a[0] in wf and shared(a, b):
                 runs[k - 1:k + 2] = [[a[0], a[1], a[2], b[3]]]
                 changed = True
                 break
-    return _join_equal(runs, lambda r: (r[0], r[1]) if r[0] in wf else (r[0], -1))
+    out: List[list] = []
+    for r in runs:
+        if out and (out[-1][0] == r[0] == f3 or out[-1][0] == r[0] and r[0] in wf
+                    and shared(out[-1], r)) or out and out[-1][0] == r[0] == 0:
+            out[-1] = [out[-1][0], out[-1][1], out[-1][2], r[3]]
+        else:
+            out.append(list(r))
+    return out
 
 
 def _describe(model, route, k, code, a, b, s0, s1, s, xy, heading, vr, lines, start_ref,
@@ -299,14 +346,25 @@ def _describe(model, route, k, code, a, b, s0, s1, s, xy, heading, vr, lines, st
         if u[0] * direction[0] + u[1] * direction[1] < 0:
             u = (-u[0], -u[1])
         look = math.atan2(u[1], u[0])
-    heading_out = Pose(exit_.x, exit_.y, look)
+        heading_out = Pose(exit_.x, exit_.y, look)
+    else:                             # ahead is the direction of travel at the segment's end
+        heading_out = Pose(exit_.x, exit_.y, exit_.yaw)
     scan = _Scan(model, route, s0, s1, heading_out, look, opt)
     seen = {side_: scan.openings(side_) for side_ in ('left', 'right')}
+    for side_ in seen:
+        for o in seen[side_]:
+            o.door = _door_at(model, o.centre, o.width)
+        n = 0
+        for o in seen[side_]:
+            if o.door is not None:
+                n += 1
+                o.door_n = n
     for o in seen['left'] + seen['right']:
         lo, hi = along_interval(model, o.jambs, start_ref, direction)
         o.bounds = (o.s_centre + lo, o.s_centre + hi)
     length = s1 - s0
     openings = {side_: [o for o in seen[side_] if o.s_start <= length] for side_ in seen}
+    doors = {side_: [o for o in openings[side_] if o.door is not None] for side_ in openings}
     before = int(vr[b - 1])
     after = int(vr[b]) if b < len(vr) else before
     landmark, landmark_ref = _landmark(model, route, scan, seen, s0, s1, heading_out, last,
@@ -325,8 +383,30 @@ def _describe(model, route, k, code, a, b, s0, s1, s, xy, heading, vr, lines, st
                               round(landmark['distance'] + l_hi, 4)]
     seg = Segment(k, rtype, route.between(s0, s1), vrs, regs, line, side, dist, width, min_width,
                   length, max(0.0, length + lo), length + hi, entry, exit_, landmark, openings,
-                  _v_area_runs(model, s[idx] - s0, lines[idx], length, opt.min_run))
+                  _v_area_runs(model, s[idx] - s0, lines[idx], length, opt.min_run), doors)
     return seg, end_ref
+
+
+def _door_at(model: SpatialModel, centre: Point2, width: float) -> Optional[dict]:
+    """Find the map door (a gap in one line, :attr:`Line.doors`) an opening's centre is in."""
+    doors = model.__dict__.get('_doors')
+    if doors is None:
+        doors = [(ln, k, p, q) for ln in model.lines for k, (p, q) in enumerate(ln.doors)]
+        model.__dict__['_doors'] = doors
+    best, best_d = None, math.inf
+    for ln, k, p, q in doors:
+        gap = math.dist(p, q)
+        ux, uy = (q[0] - p[0]) / gap, (q[1] - p[1]) / gap
+        t = (centre[0] - p[0]) * ux + (centre[1] - p[1]) * uy      # along the door's line
+        d = abs((centre[0] - p[0]) * uy - (centre[1] - p[1]) * ux)  # across it
+        if -DOOR_MATCH <= t <= gap + DOOR_MATCH and d < 1.0 and d < best_d:
+            best, best_d = (ln, k, p, q), d
+    if best is None:
+        return None
+    ln, k, p, q = best
+    return {'wall': ln.wall_id, 'line': ln.index, 'index': k,
+            'geometry': [[round(p[0], 4), round(p[1], 4)], [round(q[0], 4), round(q[1], 4)]],
+            'gap': round(math.dist(p, q), 4)}
 
 
 def _v_area_runs(model: SpatialModel, s: np.ndarray, lines: np.ndarray, length: float,
@@ -477,22 +557,44 @@ def _landmark(model, route, scan: '_Scan', seen: Dict[str, List[Opening]], s0, s
         return {'kind': 'goal', 'distance': round(length, 4),
                 'point': [round(exit_.x, 4), round(exit_.y, 4)]}, [(exit_.x, exit_.y)]
     turn, s_turn = _turn(route, s1, exit_, opt, d_max)
-    if turn and follows_wall:          # counting openings along a followed wall (Figure 1.9)
-        for o in seen[turn]:
-            if o.s_start - 0.5 <= s_turn - s0 <= o.s_end + 0.5:
-                side_list = [x for x in seen[turn] if x.n <= o.n]
-                return ({'kind': 'opening', 'side': turn, 'n': o.n,
-                         'distance': round(o.s_centre, 4), 'width': round(o.width, 4),
-                         'openings': [x.as_dict() for x in side_list]}, o.jambs)
-    if math.isfinite(scan.forward) and scan.forward <= opt.look_ahead_factor * d_max:
+    ahead_seen = math.isfinite(scan.forward) and scan.forward <= d_max + 2 * model.raster.res
+    ahead = None
+    if ahead_seen:
         hx = exit_.x + math.cos(exit_.yaw) * scan.forward
         hy = exit_.y + math.sin(exit_.yaw) * scan.forward
         j, i = model.cell(hx, hy)
-        line = model.lines[int(model.raster.nearest[j, i])] if j >= 0 else None
+        ahead = model.lines[int(model.raster.nearest[j, i])] if j >= 0 else None
+        incidence = _incidence(ahead, exit_.yaw) if ahead is not None else 0.0
+        if ahead is not None and incidence > model.specular_max_incidence \
+                and _specular(model, ahead):
+            ahead_seen = False           # a specular wall at a glancing angle: no echo
+    if turn and follows_wall:          # counting openings along a followed wall (Figure 1.9)
+        for o in seen[turn]:
+            if not o.complete and ahead_seen:
+                continue               # open up to the wall ahead: that is a corner
+            if o.s_start - 0.5 <= s_turn - s0 <= o.s_end + 0.5:
+                side_list = [x for x in seen[turn] if x.n <= o.n]
+                if o.door is not None:     # the n-th door on that side
+                    return ({'kind': 'door', 'side': turn, 'n': o.door_n, 'opening_n': o.n,
+                             'distance': round(o.s_centre, 4), 'width': round(o.width, 4),
+                             'door': o.door,
+                             'doors': [x.door_dict() for x in side_list if x.door],
+                             'openings': [x.as_dict() for x in side_list]}, o.jambs)
+                return ({'kind': 'opening', 'side': turn, 'n': o.n,
+                         'distance': round(o.s_centre, 4), 'width': round(o.width, 4),
+                         'openings': [x.as_dict() for x in side_list]}, o.jambs)
+    # a wall ahead the sonar sees from the segment's end: within D_max (one raster step of
+    # slack: the border where it comes into range is where the segment ends)
+    if ahead_seen:
+        line = ahead
+        if not turn and not follows_wall:      # a 3F segment that turned against this wall
+            turn = _turned(route, s0, s1, opt)
         kind = 'corner' if turn else 'far_wall'
         lm = {'kind': kind, 'distance': round(length + scan.forward, 4),
               'range': round(scan.forward, 4),
               'wall': line.as_dict() if line is not None else None}
+        if line is not None:
+            lm['incidence_deg'] = round(math.degrees(_incidence(line, exit_.yaw)), 1)
         if turn:
             lm['side'] = turn
         ref = [line.a, line.b] if line is not None else [(hx, hy)]
@@ -504,6 +606,28 @@ def _landmark(model, route, scan: '_Scan', seen: Dict[str, List[Opening]], s0, s
     if turn:
         lm['side'] = turn
     return lm, _line_points(model, gained + lost) or [(exit_.x, exit_.y)]
+
+
+def _incidence(line: Line, yaw: float) -> float:
+    """Angle (rad) between a ray at ``yaw`` and the line's normal (0: head-on)."""
+    u = line.direction
+    return math.asin(min(1.0, abs(u[0] * math.cos(yaw) + u[1] * math.sin(yaw))))
+
+
+def _specular(model: SpatialModel, line: Line) -> bool:
+    """Tell whether the map marks the line's wall(s) specular (glass: steep echoes lost)."""
+    walls = {e.wall_id for e in line.edges}
+    return any(w.specular for w in model.map.walls if w.id in walls)
+
+
+def _turned(route: '_Polyline', s0: float, s1: float, opt: RouteOptions) -> Optional[str]:
+    """'left' or 'right' if the heading changes by more than turn_deg within [s0, s1]."""
+    a = route.pose(min(s1, s0 + 1e-6)).yaw
+    b = route.pose(s1, arriving=True).yaw
+    d = (b - a + math.pi) % (2 * math.pi) - math.pi
+    if abs(d) <= math.radians(opt.turn_deg):
+        return None
+    return 'left' if d > 0 else 'right'
 
 
 def _changed_lines(model: SpatialModel, before: int, after: int) -> Tuple[List[int], List[int]]:
@@ -522,7 +646,7 @@ def _turn(route: _Polyline, s1: float, exit_: Pose, opt: RouteOptions, d_max: fl
     far = min(route.length, s1 + opt.look_ahead_factor * d_max)
     p, _ = route.at(np.array([far]))
     dx, dy = p[0, 0] - exit_.x, p[0, 1] - exit_.y
-    if math.hypot(dx, dy) < 1e-6:
+    if math.hypot(dx, dy) < 0.5 * d_max:      # too little route left to tell a turn
         return None, s1
     ang = math.atan2(dy, dx) - exit_.yaw
     ang = (ang + math.pi) % (2 * math.pi) - math.pi

@@ -38,6 +38,7 @@ class SearchWeights:
     end_not_3f: float
     narrow_width: float
     narrow_weight: float
+    narrow_portal: float
     heuristic_weight: float
     max_expansions: float
 
@@ -62,6 +63,7 @@ class Settings:
     typing: TypingRules
     search: SearchWeights
     route: RouteOptions
+    max_cells: float = 4e6
 
 
 def load_settings(path=None) -> Settings:
@@ -94,26 +96,35 @@ def load_settings(path=None) -> Settings:
                                 f'{v!r} must be {"positive" if positive else "non-negative"}')
         return float(v)
 
+    def flag(sec: dict, where: str, key: str) -> bool:
+        if key not in sec:
+            raise SettingsError(source, f'{where}.{key}', 'missing')
+        if not isinstance(sec[key], bool):
+            raise SettingsError(source, f'{where}.{key}', f'{sec[key]!r} is not true or false')
+        return sec[key]
+
     def build(cls, name: str, positive=()):
         sec = section(name)
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(sec) - known)
+        known = {f.name: f.type for f in fields(cls)}
+        unknown = sorted(set(sec) - set(known))
         if unknown:
             raise SettingsError(source, name, f'unknown key(s) {", ".join(unknown)}')
-        return cls(**{k: number(sec, name, k, k in positive) for k in known})
+        return cls(**{k: flag(sec, name, k) if kind in (bool, 'bool')
+                      else number(sec, name, k, k in positive) for k, kind in known.items()})
 
     raster = section('raster')
-    unknown = sorted(set(raster) - {'resolution', 'min_v_region_area'})
+    unknown = sorted(set(raster) - {'resolution', 'min_v_region_area', 'max_cells'})
     if unknown:
         raise SettingsError(source, 'raster', f'unknown key(s) {", ".join(unknown)}')
     resolution = number(raster, 'raster', 'resolution', positive=True)
     min_area = number(raster, 'raster', 'min_v_region_area')
+    max_cells = number(raster, 'raster', 'max_cells', positive=True)
     typing = build(TypingRules, 'regions', positive={'long_wall_factor'})
     search = build(SearchWeights, 'search',
                    positive={'weight_1f', 'weight_2f', 'weight_3f', 'weight_0f',
                              'max_expansions'})
     route = build(RouteOptions, 'route', positive={'sample_step', 'look_ahead_factor'})
-    return Settings(resolution, min_area, typing, search, route)
+    return Settings(resolution, min_area, typing, search, route, max_cells)
 
 
 def settings_or_default(settings: Optional[Settings]) -> Settings:

@@ -17,15 +17,13 @@ import math
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
-import shapely
-from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
 from bumpers_ros.route.components import label_components, neighbour_pairs
 from bumpers_ros.route.outline import label_polygons
 from bumpers_ros.route.raster import build_raster, Line, Raster, straight_lines
-from bumpers_ros.route.regions import classify, line_ends, Region, RegionType, TypingRules
-from bumpers_ros.world.map import Map
+from bumpers_ros.route.regions import classify, Region, RegionType, TypingRules
+from bumpers_ros.world.map import Map, MapError
 
 Point2 = Tuple[float, float]
 
@@ -74,6 +72,7 @@ class SpatialModel:
     component: np.ndarray      # int32 grid: connected component of free space
     depth: Optional[np.ndarray] = None        # int16 grid: middle_depth (cells)
     ridges: Dict[int, np.ndarray] = field(default_factory=dict)  # V-region -> (k, 2) points
+    specular_max_incidence: float = math.pi / 2  # rad: specular walls echo only below this
 
     def cell(self, x: float, y: float) -> Tuple[int, int]:
         j, i = self.raster.cell_of(x, y)
@@ -102,14 +101,29 @@ class SpatialModel:
             return None
         return int(jj[best] + j0), int(ii[best] + i0)
 
+    def is_outside(self, cell: Tuple[int, int]) -> bool:
+        """Tell whether a free cell lies outside the building (see :func:`outside_components`)."""
+        flags = self.__dict__.get('_outside')
+        if flags is None:
+            flags = outside_components(self.component, self.free)
+            self.__dict__['_outside'] = flags
+        return bool(flags[int(self.component[cell])])
+
     def vregion_at(self, x: float, y: float) -> int:
         """Return the V-region holding a point (-1 off free space)."""
         j, i = self.cell(x, y)
         return int(self.vregion_grid[j, i]) if j >= 0 else -1
 
     def region_polygon(self, region_id: int) -> BaseGeometry:
-        """Return the region's outline (kept from preprocessing)."""
+        """Return the region's outline (built for all regions on first request)."""
         return self.regions[region_id].polygon
+
+    def build_region_polygons(self) -> None:
+        """Build every region's exact outline at once (no query needs them: on request)."""
+        r = self.raster
+        polys = label_polygons(self.region_grid, len(self.regions), (r.x0, r.y0, r.res))
+        for reg, poly in zip(self.regions, polys):
+            reg.polygon = poly
 
     def vregion_polygon(self, vregion_id: int) -> BaseGeometry:
         """Return the V-region's exact outline (built on first request, then cached)."""
@@ -150,12 +164,25 @@ class SpatialModel:
 
 
 def build_model(m: Map, radius: float, d_max: float, res: float,
-                rules: TypingRules = TypingRules(), min_v_region_area: float = 0.0
-                ) -> SpatialModel:
-    """Preprocess a map: raster, regions, V-areas, V-regions and their adjacency."""
-    lines = straight_lines(m)
-    r = build_raster(m, lines, d_max, res)
+                rules: TypingRules = TypingRules(), min_v_region_area: float = 0.0,
+                max_cells: float = math.inf) -> SpatialModel:
+    """Preprocess a map: raster, regions, V-areas, V-regions and their adjacency.
+
+    Raises MapError for a map the planner cannot use: a raster beyond ``max_cells``, or no
+    free space at all (no point at least R from every wall and outside every obstacle).
+    """
+    x0, y0, x1, y1 = m.bounds()
+    if min(x1 - x0, y1 - y0) < 2 * radius:
+        raise MapError(m.source, 'walls', f'the walls span {x1 - x0:g} m x {y1 - y0:g} m: '
+                       f'no room for a robot {2 * radius:.3f} m across (degenerate map)')
+    lines = straight_lines(m, rules.door_gap)
+    r = build_raster(m, lines, d_max, res, bool(rules.visibility), max_cells)
     free = (r.dist >= radius) & ~r.inside
+    if not free.any():
+        x0, y0, x1, y1 = m.bounds()
+        raise MapError(m.source, 'walls', 'no free space: no point of the walls extent '
+                       f'(x {x0:g}..{x1:g}, y {y0:g}..{y1:g}) lies at least the robot radius '
+                       f'{radius:.3f} m from every wall and outside every closed wall')
     safe = (r.dist >= radius + res) & ~r.inside
     component, _ = label_components(np.zeros(free.shape, dtype=np.int8), free)
 
@@ -185,9 +212,7 @@ def build_model(m: Map, radius: float, d_max: float, res: float,
                 for k in range(n_vr)]
     for vr in vregions:
         regions[vr.region].v_regions.append(vr.id)
-    grid = (r.x0, r.y0, r.res)
-    for reg, poly in zip(regions, label_polygons(region_grid, n_regions, grid)):
-        reg.polygon = poly
+    for reg in regions:
         reg.walls = tuple(dict.fromkeys(lines[k].wall_id for k in reg.lines))
     zero_f = free & (r.count == 0)
     depth = middle_depth(varea_grid, free, zero_f, int(math.ceil(0.5 * d_max / res)))
@@ -197,9 +222,29 @@ def build_model(m: Map, radius: float, d_max: float, res: float,
     model = SpatialModel(m, radius, d_max, lines, r, free, safe, region_grid, varea_grid,
                          vregion_grid, regions, [int(v) for v in varea_line], vregions,
                          component, depth, _ridges(r, vregion_grid, free, depth, n_vr))
+    for reg in regions:
+        reg.polygon_source = model.build_region_polygons
     model.vregion_boxes()          # query-time caches, built here so no query pays for them
     model.vregion_is_0f()
     return model
+
+
+def outside_components(component: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """Flag the free-space components that lie outside the building.
+
+    The raster spans the walls' bounding box, so free space there can be outside the
+    building. A component that reaches the box's edge is outside, *if* some other component
+    does not (the walls enclose something); a map whose free space all reaches the edge (an
+    open plan, a few walls) has no outside.
+    """
+    n = int(component.max()) + 1 if free.any() else 0
+    edge = np.zeros(component.shape, dtype=bool)
+    edge[0, :] = edge[-1, :] = edge[:, 0] = edge[:, -1] = True
+    touching = np.zeros(n, dtype=bool)
+    touching[np.unique(component[edge & free])] = True
+    if touching.all():
+        return np.zeros(n, dtype=bool)
+    return touching
 
 
 def label_bounds(grid: np.ndarray, n: int) -> np.ndarray:
@@ -306,7 +351,7 @@ def _describe_regions(r: Raster, lines: Sequence[Line], grid: np.ndarray, n: int
     regions = []
     px = r.x0 + (ii[rep] + 0.5) * r.res
     py = r.y0 + (jj[rep] + 0.5) * r.res
-    near = _lines_near(lines, px, py, d_max)
+    near = _labels_of(r, jj[rep] * r.nx + ii[rep])
     for k in range(n):
         p = (float(px[k]), float(py[k]))
         in_range = [lines[i] for i in near[k]]
@@ -321,22 +366,12 @@ def _describe_regions(r: Raster, lines: Sequence[Line], grid: np.ndarray, n: int
     return regions
 
 
-def _lines_near(lines: Sequence[Line], px: np.ndarray, py: np.ndarray, d_max: float
-                ) -> List[List[int]]:
-    """For each point, the indices of the lines closer than D_max (one bulk STRtree query)."""
-    out: List[List[int]] = [[] for _ in range(len(px))]
-    if not lines or len(px) == 0:
-        return out
-    tree = shapely.STRtree([LineString([ln.a, ln.b]) for ln in lines])
-    pi, li = tree.query(shapely.points(px, py), predicate='dwithin', distance=d_max)
-    a, b = line_ends(lines)
-    dx, dy = b[li, 0] - a[li, 0], b[li, 1] - a[li, 1]
-    qx, qy = px[pi] - a[li, 0], py[pi] - a[li, 1]
-    t = np.clip((qx * dx + qy * dy) / (dx * dx + dy * dy), 0.0, 1.0)
-    keep = np.hypot(qx - t * dx, qy - t * dy) < d_max      # the raster's strict test
-    for p_idx, l_idx in zip(pi[keep].tolist(), li[keep].tolist()):
-        out[p_idx].append(l_idx)
-    return out
+def _labels_of(r: Raster, flat: np.ndarray) -> List[List[int]]:
+    """For each flat cell index, the lines it sees within D_max (from the raster's pairs)."""
+    cells, which = r.pairs
+    lo = np.searchsorted(cells, flat, side='left')
+    hi = np.searchsorted(cells, flat, side='right')
+    return [which[a:b].tolist() for a, b in zip(lo.tolist(), hi.tolist())]
 
 
 def _line_gap(a: Line, b: Line) -> float:

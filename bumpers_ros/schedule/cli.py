@@ -2,7 +2,8 @@
 
 Prints a table like Table 6.3 (``--json``: the JSON document; ``--trace``: the search as
 Appendix A prints it: ready tasks with their four numbers and reasons, SDA status,
-weights). Exit status: 0 solved, 1 infeasible (the reason is printed), 2 malformed file.
+weights). Exit status: 0 solved, 1 infeasible (the reason is printed), 2 malformed file
+(``file: entry: reason``), 3 internal error (one line; never 1, which means infeasible).
 """
 
 import argparse
@@ -15,7 +16,18 @@ from bumpers_ros.schedule.solver import solve
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    """Entry point of the ``schedule`` console script."""
+    """Entry point of the ``schedule`` console script: a crash exits 3, never 1."""
+    try:
+        return _main(argv)
+    except (KeyboardInterrupt, BrokenPipeError):
+        return 130
+    except Exception as exc:                # a bug: one line, exit 3 (1 means infeasible)
+        print(f'schedule: internal error: {type(exc).__name__}: {str(exc)[:300]}',
+              file=sys.stderr)
+        return 3
+
+
+def _main(argv: Optional[List[str]] = None) -> int:
     parser = argparse.ArgumentParser(
         prog='schedule', description='Solve a scheduling problem file (docs/scheduler.md).')
     parser.add_argument('problem', help='problem file (YAML or JSON), or a name in '
@@ -31,6 +43,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                         help="front order: 'depth' (default) or pure best-first 'best'")
     parser.add_argument('--no-optimize', action='store_true',
                         help='stop at the first complete schedule')
+    parser.add_argument('--no-loops', action='store_true',
+                        help='unroll loops without extraction and condensation (chapter 5)')
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     try:
         problem = load_problem(args.problem)
@@ -46,6 +60,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         options['strategy'] = args.strategy
     if args.no_optimize:
         options['optimize'] = False
+    if args.no_loops:
+        options['loops'] = False
     out = sys.stderr if args.json else sys.stdout
     trace = (lambda line: print(line, file=out)) if args.trace else None
     result = solve(problem, trace=trace, **options)

@@ -9,6 +9,7 @@ times of their prerequisites. A step whose safe time comes before its upper time
 the schedule may fail (the asterisks of Table 6.3).
 """
 
+import bisect
 from dataclasses import dataclass, field
 import math
 from typing import Any, Dict, List, Optional
@@ -31,8 +32,12 @@ def _num(x: float) -> Optional[float]:
     return round(float(x), 6) if math.isfinite(x) else None
 
 
-def build_steps(records, sda, domain, t0: float) -> List[Dict[str, Any]]:
-    """Turn the search's step records into the itinerary's steps (transitions included)."""
+def build_steps(records, sda, domain, t0: float, only=None) -> List[Dict[str, Any]]:
+    """Turn the search's step records into the itinerary's steps (transitions included).
+
+    ``only`` (a set of record indexes): return one group of steps per record instead,
+    ``None`` for the records left out (repeat blocks need a few of them, chapter 5).
+    """
     tasks = sda.tasks
     n = len(records)
     upper_end, upper_arrive = [], []
@@ -44,7 +49,16 @@ def build_steps(records, sda, domain, t0: float) -> List[Dict[str, Any]]:
         u = arrive_up + wait + t.duration.upper
         upper_arrive.append(arrive_up)
         upper_end.append(u)
-    position = {r.task: k for k, r in enumerate(records)}
+    occurrences: Dict[int, List[int]] = {}
+    for k, r in enumerate(records):
+        occurrences.setdefault(r.task, []).append(k)
+
+    def next_of(task: int, k: int) -> Optional[int]:
+        ks = occurrences.get(task)
+        if not ks:
+            return None
+        at = bisect.bisect_right(ks, k)
+        return ks[at] if at < len(ks) else None
     safe = [INF] * n
     later = INF
     for k in range(n - 1, -1, -1):
@@ -52,13 +66,18 @@ def build_steps(records, sda, domain, t0: float) -> List[Dict[str, Any]]:
         bound = min(r.due, later)
         for p in sda.row[r.task]:
             po = sda.pos[p]
-            m = position.get(sda.po_ends[p][1])
+            m = next_of(sda.po_ends[p][1], k)
             if m is not None and m > k and po.delay > 0 and sda.pos[p].active:
                 bound = min(bound, safe[m] - tasks[records[m].task].duration.lower - po.delay)
         safe[k] = bound
         later = bound - t.duration.lower - r.transition.lower
-    steps = []
+    steps: List[Dict[str, Any]] = []
+    grouped: List[Optional[List[Dict[str, Any]]]] = []
     for k, r in enumerate(records):
+        if only is not None and k not in only:
+            grouped.append(None)
+            continue
+        group: List[Dict[str, Any]] = []
         t = tasks[r.task]
         tr = r.transition
         if tr.upper > 0 or tr.plan:
@@ -68,7 +87,7 @@ def build_steps(records, sda, domain, t0: float) -> List[Dict[str, Any]]:
                     'reasons': [], 'delay': [_num(tr.lower), _num(tr.upper)]}
             step.update({key: (_num(v) if isinstance(v, float) else v)
                          for key, v in tr.detail.items()})
-            steps.append(step)
+            group.append(step)
         step = {'task': t.name, 'kind': 'task', 'lower': _num(r.end), 'safe': _num(safe[k]),
                 'upper': _num(upper_end[k]), 'reasons': list(r.reasons),
                 'start': _num(r.start),
@@ -80,8 +99,12 @@ def build_steps(records, sda, domain, t0: float) -> List[Dict[str, Any]]:
         detail = getattr(domain, 'step_detail', None)
         if detail is not None:
             step.update(detail(t, r))
-        steps.append(step)
-    return steps
+        group.append(step)
+        if only is None:
+            steps.extend(group)
+        else:
+            grouped.append(group)
+    return steps if only is None else grouped
 
 
 @dataclass
@@ -95,12 +118,15 @@ class Result:
         default_factory=lambda: {'lower': None, 'upper': None})
     stats: Dict[str, Any] = field(default_factory=dict)
     reason: str = ''
+    extra: Dict[str, Any] = field(default_factory=dict)    # domain entries (robot: route)
 
     def to_json(self) -> Dict[str, Any]:
         """Return the ``--json`` document."""
-        return {'problem': self.problem, 'feasible': self.feasible, 'reason': self.reason,
-                'finish': dict(self.finish), 'steps': list(self.steps),
-                'stats': dict(self.stats)}
+        doc = {'problem': self.problem, 'feasible': self.feasible, 'reason': self.reason,
+               'finish': dict(self.finish), 'steps': list(self.steps),
+               'stats': dict(self.stats)}
+        doc.update(self.extra)
+        return doc
 
     def task_steps(self) -> List[Dict[str, Any]]:
         """Only the task steps (no transitions)."""
@@ -112,22 +138,7 @@ class Result:
             return f'{self.problem}: {self.reason}'
         rows = [('Origin', 'Destination', 'Speed', 'Task', 'Earliest', 'Latest', 'Safe',
                  'Reasons', 'Detail')]
-        pending = None
-        for s in self.steps:
-            if s['kind'] == 'transition':
-                pending = s
-                continue
-            origin = str(pending.get('from', '')) if pending else ''
-            dest = str(pending.get('to', '')) if pending else ''
-            speed = pending.get('speed', '') if pending else ''
-            mark = '*' if s.get('at_risk') else ''
-            chosen = ' '.join(f'{k} {v:g}' for k, v in (pending or {}).items()
-                              if k.startswith('?') and isinstance(v, (int, float)))
-            rows.append((origin, dest, '' if speed == '' else f'{speed:g}', s['task'],
-                         _fmt(s['lower']), _fmt(s['upper']), _fmt(s['safe']) + mark,
-                         ' '.join(s['reasons']),
-                         str(s.get('action') or s.get('player') or chosen)))
-            pending = None
+        rows.extend(_rows(self.steps, ''))
         widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
         lines = ['  '.join(v.ljust(w) for v, w in zip(r, widths)).rstrip() for r in rows]
         lines.insert(1, '  '.join('-' * w for w in widths))
@@ -141,6 +152,56 @@ class Result:
         if any(s.get('at_risk') for s in self.steps):
             lines.append('* the step could take long enough to violate a deadline')
         return '\n'.join(lines)
+
+
+def _rows(steps, indent: str):
+    """Table rows of a step list; repeat blocks indented between Repeat and End."""
+    pending = None
+    for s in steps:
+        if s['kind'] == 'transition':
+            pending = s
+            continue
+        if s['kind'] == 'repeat':
+            rep = s['repeat']
+            times = rep['times']
+            n = times if isinstance(times, int) else f'{times["min"]}..{times["max"]}'
+            it = rep.get('iteration', {})
+            what = [f'iteration {_fmt(it.get("lower"))} .. {_fmt(it.get("upper"))}']
+            if rep.get('every'):
+                what.append(f'+{rep["every"]["by"]:g} {rep["every"]["property"]}')
+            if rep.get('until'):
+                what.append(f'until {_event(rep["until"])}')
+            rows = [('', '', '', f'{indent}Repeat {n} times:', '', '', '', '',
+                     ', '.join(what))]
+            rows.extend(_rows(rep['body'], indent + '  '))
+            if rep.get('contingency'):
+                rows.append(('', '', '', f'{indent}  Contingency (no event):',
+                             '', '', '', '', ''))
+                rows.extend(_rows(rep['contingency'], indent + '    '))
+            rows.append(('', '', '', f'{indent}End', _fmt(s['lower']), _fmt(s['upper']),
+                         _fmt(s['safe']), '', ''))
+            yield from rows
+            pending = None
+            continue
+        origin = str(pending.get('from', '')) if pending else ''
+        dest = str(pending.get('to', '')) if pending else ''
+        speed = pending.get('speed', '') if pending else ''
+        mark = '*' if s.get('at_risk') else ''
+        chosen = ' '.join(f'{k} {v:g}' for k, v in (pending or {}).items()
+                          if k.startswith('?') and isinstance(v, (int, float)))
+        detail = s.get('action') or s.get('player') or chosen
+        if 'do' in s and isinstance(s['do'], dict):
+            head = '' if s.get('head') is None else f'head {s["head"]:g}'
+            detail = ' '.join(x for x in (chosen, head, str(s['do'].get('action', ''))) if x)
+        yield (origin, dest, '' if speed == '' else f'{speed:g}', indent + s['task'],
+               _fmt(s.get('lower')), _fmt(s.get('upper')), _fmt(s.get('safe')) + mark,
+               ' '.join(s.get('reasons', [])), str(detail))
+        pending = None
+
+
+def _event(until) -> str:
+    extra = ' '.join(f'{k}={until[k]}' for k in ('side', 'n', 'window') if k in until)
+    return f'{until["event"]} {extra}' if extra else str(until['event'])
 
 
 def _fmt(x) -> str:

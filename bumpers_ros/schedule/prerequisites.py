@@ -11,7 +11,7 @@ countdown each time a looping prerequisite is scheduled again (chapter 5).
 
 from dataclasses import dataclass
 import math
-from typing import Optional, Tuple
+from typing import Tuple
 
 INF = math.inf
 
@@ -58,6 +58,27 @@ class PrerequisiteObject:
 
 @dataclass(frozen=True)
 class RepeatPrerequisiteObject(PrerequisiteObject):
-    """An RPO: a PO between iterations of a loop (chapter 5; filled in by the loop issue)."""
+    """An RPO: a resettable PO inside a loop (section 5.2).
 
-    iterations: Optional[Tuple[int, int]] = None
+    ``lag`` 0: the dependent's iteration n needs the prerequisite's iteration n (the POs
+    inside a loop); ``lag`` 1: it needs iteration n - 1 (the cycle-RPO closing the loop,
+    absent from the SDA until the first iteration, then quiescent until the prerequisite
+    goes on again). It counts down from the prerequisite's latest iteration and is
+    quiescent while that iteration is missing.
+    """
+
+    lag: int = 0
+    loop: str = ''
+
+    def __post_init__(self):
+        if self.prerequisite == self.dependent and self.lag < 1:
+            raise ValueError(f'{self.dependent} cannot be its own prerequisite')
+        if not self.delay <= self.deadline:
+            raise ValueError(f'{self.prerequisite} -> {self.dependent}: delay {self.delay} '
+                             f'exceeds deadline {self.deadline}')
+
+    def describe(self) -> str:
+        """One line for traces, with the iteration the RPO waits for."""
+        which = 'the previous iteration of ' if self.lag else 'the same iteration of '
+        bound = '' if self.deadline == INF else f' and within {self.deadline:g}'
+        return f'at least {self.delay:g} after {which}{self.prerequisite}{bound} (RPO)'

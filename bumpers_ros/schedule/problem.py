@@ -10,26 +10,34 @@ and the reason; nothing in a file is ever evaluated as code.
 
 from dataclasses import dataclass, field
 import importlib
+import json
 import math
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import yaml
 
+from bumpers_ros.payload import check_depth, PayloadError
+from bumpers_ros.schedule.loops import Loop, parse_loops, parse_repeat, preprocess
 from bumpers_ros.schedule.prerequisites import PrerequisiteObject
 from bumpers_ros.schedule.resources import ActiveRestriction, Restriction
 from bumpers_ros.schedule.sda import Conditional, SDA
 from bumpers_ros.schedule.tasks import ExecutionWindow, Interval, Task
 
 INF = math.inf
-DOMAINS = ('places', 'vehicles', 'factory', 'baseball', 'physics')
+DOMAINS = ('places', 'vehicles', 'factory', 'baseball', 'physics', 'workcell', 'robot')
 TOP_KEYS = ('domain', 'name', 'description', 'start', 'tasks', 'constraints', 'alternatives',
-            'restrictions', 'options', 'meta', 'notes')
+            'restrictions', 'options', 'meta', 'notes', 'loops')
 TASK_KEYS = ('name', 'duration', 'may_start', 'deadline', 'windows', 'utility', 'after',
              'repeat', 'note')
 OPTION_KEYS = ('improve', 'propagate', 'front', 'bushiness', 'backup', 'backup_factor',
                'thin', 'max_expansions', 'weights', 'strategy', 'optimize',
-               'optimize_expansions')
+               'optimize_expansions', 'loops')
+BOOL_KEYS = ('improve', 'propagate', 'optimize', 'loops')
+LIMIT_KEYS = ('front', 'bushiness', 'backup', 'backup_factor', 'thin', 'max_expansions',
+              'optimize_expansions')
+MAX_LIMIT = 10_000_000          # a search limit above this is a typo, not a plan
+MAX_DEPTH = 100                 # nesting a problem document may have
 
 
 class ProblemError(ValueError):
@@ -55,10 +63,11 @@ class Problem:
     options: Dict[str, Any] = field(default_factory=dict)
     description: str = ''
     notes: Any = field(default_factory=dict)
+    loops: List[Loop] = field(default_factory=list)      # chapter 5 (loops.py)
 
     def sda(self) -> SDA:
         """Return a fresh SDA over the problem's tasks and constraints."""
-        return SDA(self.tasks, self.pos, self.conditionals)
+        return SDA(self.tasks, self.pos, self.conditionals, self.loops)
 
 
 def load_problem(path) -> Problem:
@@ -72,27 +81,176 @@ def load_problem(path) -> Problem:
         elif candidate.with_suffix('.yaml').is_file():
             path = candidate.with_suffix('.yaml')
     try:
-        text = path.read_text()
+        data = path.read_bytes()
     except OSError as exc:
         raise ProblemError(str(path), 'file', exc.strerror or str(exc)) from None
+    try:
+        text = data.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise ProblemError(str(path), 'file', f'not UTF-8 text (byte 0x{data[exc.start]:02x} '
+                                              f'at offset {exc.start})') from None
     return parse_text(text, str(path))
 
 
 def parse_text(text: str, source: str = '<problem>') -> Problem:
-    """Parse YAML (or JSON, a subset of YAML) problem text."""
+    """Parse problem text, JSON or YAML (see :func:`read_document`)."""
+    return parse_problem(read_document(text, source), source)
+
+
+def read_document(text: str, source: str = '<problem>') -> Any:
+    """Read JSON text as JSON (``1e-05`` is a number there), anything else as YAML.
+
+    YAML is read with the C loader where PyYAML has it; a key given twice in one mapping is
+    refused (YAML says keys are unique; PyYAML would keep the last), and so is nesting deeper
+    than MAX_DEPTH levels. Every failure of either parser becomes a ProblemError.
+    """
+    json_error = None
+    if text.lstrip()[:1] in ('{', '['):
+        try:
+            doc = json.loads(text, object_pairs_hook=_unique_pairs)
+        except RecursionError:
+            raise ProblemError(source, 'document', f'nested deeper than {MAX_DEPTH} levels') \
+                from None
+        except json.JSONDecodeError as exc:
+            doc, json_error = _NOT_JSON, exc    # a YAML flow mapping, or broken JSON
+        except ValueError as exc:           # e.g. an integer of 5000 digits
+            raise ProblemError(source, 'document', f'cannot read ({exc})') from None
+        if doc is not _NOT_JSON:
+            return doc
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=_UniqueKeyLoader)
     except yaml.YAMLError as exc:
+        if json_error is not None:
+            raise ProblemError(source, f'line {json_error.lineno}',
+                               f'not valid JSON ({json_error.msg} at column '
+                               f'{json_error.colno}) nor YAML') from None
         mark = getattr(exc, 'problem_mark', None)
-        where = f'line {mark.line + 1}' if mark else 'document'
+        # the C parser puts an error at the end of the stream on the line after the last
+        where = f'line {min(mark.line + 1, text.count(chr(10)) + 1)}' if mark else 'document'
         raise ProblemError(source, where, f'not valid YAML ({getattr(exc, "problem", exc)})') \
             from None
-    return parse_problem(doc, source)
+    except RecursionError:
+        raise ProblemError(source, 'document', f'nested deeper than {MAX_DEPTH} levels') \
+            from None
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise ProblemError(source, 'document', f'cannot read ({exc})') from None
+    return doc
+
+
+_NOT_JSON = object()
+
+
+def _unique_pairs(pairs):
+    """JSON object hook refusing a repeated key (json.loads keeps the last silently)."""
+    doc = {}
+    for key, value in pairs:
+        if key in doc:
+            raise ValueError(f'key {_shown(key)} is given twice in one object')
+        doc[key] = value
+    return doc
+
+
+class _UniqueKeyLoader(getattr(yaml, 'CSafeLoader', yaml.SafeLoader)):
+    """The safe YAML loader (C parser where available) refusing a repeated mapping key."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            if key_node.tag == 'tag:yaml.org,2002:merge':
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                first = seen.setdefault(key, key_node)
+            except TypeError:
+                continue                    # unhashable: the base loader says so
+            if first is not key_node:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f'key {_shown(key)} is given twice (first on line '
+                    f'{first.start_mark.line + 1})', key_node.start_mark)
+        return super().construct_mapping(node, deep)
+
+
+def _check_depth(doc: Any, source: str) -> None:
+    """Refuse nesting deeper than MAX_DEPTH and integers beyond float range (no recursion)."""
+    try:
+        check_depth(doc, MAX_DEPTH)
+    except PayloadError as exc:
+        raise ProblemError(source, 'document', str(exc)) from None
+    stack = [doc]
+    while stack:
+        value = stack.pop()
+        if isinstance(value, dict):
+            stack.extend(value.values())
+        elif isinstance(value, list):
+            stack.extend(value)
+        elif isinstance(value, int) and not isinstance(value, bool) and abs(value) > 1e308:
+            raise ProblemError(source, 'document', f'the number {_shown(value, 40)} is too '
+                                                   'large')
 
 
 def parse_problem(doc: Mapping, source: str = '<problem>') -> Problem:
     """Build a Problem from a document; raise ProblemError naming the entry and reason."""
-    return _Parser(doc, source).problem()
+    _check_depth(doc, source)
+    try:
+        return _Parser(doc, source).problem()
+    except ProblemError:
+        raise
+    except (TypeError, ValueError, KeyError, AttributeError, OverflowError) as exc:
+        # a domain module met a value of the wrong type: still a malformed file, not a crash
+        raise ProblemError(source, 'document', f'cannot read ({type(exc).__name__}: '
+                                               f'{_shown(str(exc), 200)})') from None
+
+
+def check_options(opts: Mapping) -> Dict[str, Any]:
+    """Check solver options (file ``options:`` or node/CLI overrides); ValueError 'key: reason'.
+
+    Booleans must be booleans, limits whole numbers in 1..MAX_LIMIT, ``strategy`` depth or
+    best, ``weights`` a mapping of Table 6.2 factor names to finite numbers.
+    """
+    from bumpers_ros.schedule.rating import Weights
+    out: Dict[str, Any] = {}
+    for key, value in opts.items():
+        if key not in OPTION_KEYS:
+            raise ValueError(f'{key}: unknown option (allowed: {", ".join(OPTION_KEYS)})')
+        if value is None and key in LIMIT_KEYS + ('optimize',):
+            out[key] = None                     # the default
+        elif key in BOOL_KEYS:
+            if not isinstance(value, bool):
+                raise ValueError(f'{key}: must be true or false, got {_shown(value)}')
+            out[key] = value
+        elif key in LIMIT_KEYS:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and \
+                math.isfinite(value) and value == int(value) and 1 <= value <= MAX_LIMIT
+            if not ok:
+                raise ValueError(f'{key}: must be a whole number in 1..{MAX_LIMIT}, got '
+                                 f'{_shown(value)}')
+            out[key] = int(value)
+        elif key == 'strategy':
+            if value not in ('depth', 'best'):
+                raise ValueError(f"strategy: must be 'depth' or 'best', got {_shown(value)}")
+            out[key] = value
+        else:                                   # weights
+            names = [f for f in Weights.__dataclass_fields__]
+            if not isinstance(value, Mapping):
+                raise ValueError(f'weights: must be a mapping of {", ".join(names)}')
+            for name, w in value.items():
+                if name not in names:
+                    raise ValueError(f'weights.{_shown(name)}: unknown weight (known: '
+                                     f'{", ".join(names)})')
+                if isinstance(w, bool) or not isinstance(w, (int, float)) or \
+                        not math.isfinite(w):
+                    raise ValueError(f'weights.{name}: must be a finite number, got {_shown(w)}')
+            out[key] = {name: float(w) for name, w in value.items()}
+    return out
+
+
+def _shown(value: Any, limit: int = 80) -> str:
+    """Return repr(value) cut to ``limit`` characters (errors echo input, bounded)."""
+    try:
+        text = repr(value)
+    except ValueError:                      # an int too long to print
+        text = f'<{type(value).__name__} too large to show>'
+    return text if len(text) <= limit else text[:limit] + '...'
 
 
 class _Parser:
@@ -148,9 +306,34 @@ class _Parser:
             w = domain.initial_world
             domain.initial_world = w.evolve(restrictions=w.restrictions + tuple(initial))
         options = self.options(doc.get('options', {}))
-        return Problem(name, doc['domain'], domain, tasks, extra_pos + list(pos.values()),
+        all_pos = extra_pos + list(pos.values())
+        loops = self.loops(doc, module)
+        if loops:
+            tasks, all_pos = preprocess(loops, tasks, all_pos, self.fail)
+        return Problem(name, doc['domain'], domain, tasks, all_pos,
                        conditionals, t0, self.source, options,
-                       str(doc.get('description', '')), doc.get('notes') or {})
+                       str(doc.get('description', '')), doc.get('notes') or {}, loops)
+
+    def loops(self, doc, module) -> List[Loop]:
+        """Loops of single tasks (``repeat:``) and groups (``loops:``), chapter 5."""
+        out = []
+        for k, entry in enumerate(doc.get('tasks') or []):
+            if 'repeat' in entry:
+                where = f'tasks[{k}] ({entry["name"]}).repeat'
+                spec = parse_repeat(entry['repeat'], where, self.fail, module, entry['name'])
+                out.append(Loop(entry['name'], [entry['name']], True, spec))
+        grouped = parse_loops(doc.get('loops', []), 'loops', self.fail, self.names, module)
+        taken = {lp.name for lp in out}
+        for name, members, ordered, spec in grouped:
+            if name in taken:
+                self.fail(f'loops ({name}).name', 'names a loop twice (a task with repeat: '
+                                                  'is a loop of its own name)')
+            for m in members:
+                if m in taken:
+                    self.fail(f'loops ({name}).tasks', f'{m} already repeats on its own')
+            taken.add(name)
+            out.append(Loop(name, members, ordered or len(members) == 1, spec))
+        return out
 
     # --- pieces ---------------------------------------------------------------------------
 
@@ -179,8 +362,6 @@ class _Parser:
                 self.fail(where, 'duplicate task name')
             seen.add(name)
             self.unknown(entry, TASK_KEYS, where, extra=module.TASK_KEYS)
-            if 'repeat' in entry:
-                self.fail(f'{where}.repeat', 'loops (chapter 5) are not supported yet')
             duration = self.interval(entry.get('duration', 0.0), f'{where}.duration')
             may_start = self.number(entry.get('may_start', -INF), f'{where}.may_start',
                                     allow_inf=True)
@@ -193,8 +374,10 @@ class _Parser:
                 for w in windows:
                     if (not isinstance(w, (list, tuple)) or len(w) != 2):
                         self.fail(f'{where}.windows', f'{w!r} is not a [start, end] pair')
-                    for v in w:
-                        self.number(v, f'{where}.windows', allow_inf=True)
+                    lo, hi = (self.number(v, f'{where}.windows', allow_inf=True) for v in w)
+                    if hi < lo:
+                        self.fail(f'{where}.windows', f'window [{lo:g}, {hi:g}] ends before it '
+                                                      'starts')
             try:
                 window = ExecutionWindow.make(may_start if may_start > -INF else -INF,
                                               deadline, windows)
@@ -238,19 +421,19 @@ class _Parser:
         elif kind == 'may_start':
             b, a = self.task_name(entry['may_start'], where), self.task_name(
                 entry.get('after'), f'{where}.after')
-            d = self.number(entry.get('delay'), f'{where}.delay')
+            d = self.number(entry.get('delay'), f'{where}.delay', low=0.0)
             self.add_po(pos, self.po(where, a, b, delay=d, origin='may-start'), where)
         elif kind == 'deadline':
             b, a = self.task_name(entry['deadline'], where), self.task_name(
                 entry.get('after'), f'{where}.after')
-            d = self.number(entry.get('within'), f'{where}.within')
+            d = self.number(entry.get('within'), f'{where}.within', low=0.0)
             self.add_po(pos, self.po(where, a, b, delay=-INF, deadline=d,
                                      origin='deadline'), where)
         elif kind == 'bounded':
             pair = self.names_list(entry['bounded'], f'{where}.bounded')
             if len(pair) != 2:
                 self.fail(f'{where}.bounded', 'needs [prerequisite, dependent]')
-            d = self.number(entry.get('delay', 0.0), f'{where}.delay')
+            d = self.number(entry.get('delay', 0.0), f'{where}.delay', low=0.0)
             w = self.number(entry.get('within', INF), f'{where}.within', allow_inf=True)
             if w < d:
                 self.fail(where, f'within {w:g} is shorter than delay {d:g}')
@@ -258,7 +441,7 @@ class _Parser:
                                      origin='may-start'), where)
         elif kind == 'disjunctive':
             group = self.names_list(entry['disjunctive'], f'{where}.disjunctive')
-            gap = self.number(entry.get('gap', 0.0), f'{where}.gap')
+            gap = self.number(entry.get('gap', 0.0), f'{where}.gap', low=0.0)
             for a in group:
                 for b in group:
                     if a != b:
@@ -269,7 +452,7 @@ class _Parser:
                                                         origin='disjunctive'))
         elif kind == 'conjunctive':
             group = self.names_list(entry['conjunctive'], f'{where}.conjunctive')
-            within = self.number(entry.get('within'), f'{where}.within')
+            within = self.number(entry.get('within'), f'{where}.within', low=0.0)
             for a in group:
                 for b in group:
                     if a != b:
@@ -324,6 +507,8 @@ class _Parser:
             if not ok:
                 self.fail(f'{where}.filter', "must be 'unchanged' or one of {in: [...]}, "
                                              '{not_in: [...]}, {equals: value}')
+        elif isinstance(rule, Mapping) and 'max_rate' in rule:
+            self.number(rule['max_rate'], f'{where}.behaviour.max_rate', low=0.0)
         trigger, owner = None, None
         if 'trigger' in entry:
             t = entry['trigger']
@@ -336,7 +521,7 @@ class _Parser:
             else:
                 owner = self.task_name(t['may_start'], f'{where}.trigger')
                 trigger = ('may-start', owner, self.number(t.get('delay', 0.0),
-                                                           f'{where}.trigger.delay'))
+                                                           f'{where}.trigger.delay', low=0.0))
         release = None
         if 'release' in entry:
             rel = entry['release']
@@ -355,7 +540,11 @@ class _Parser:
         if not isinstance(opts, Mapping):
             self.fail('options', 'must be a mapping')
         self.unknown(opts, OPTION_KEYS, 'options')
-        return dict(opts)
+        try:
+            return check_options(opts)
+        except ValueError as exc:
+            key, _, reason = str(exc).partition(': ')
+            self.fail(f'options.{key}', reason)
 
     # --- helpers --------------------------------------------------------------------------
 
@@ -403,13 +592,20 @@ class _Parser:
             self.fail(where, 'must be a list')
         return value
 
-    def number(self, value, where, allow_inf=False) -> float:
+    def number(self, value, where, allow_inf=False, low=None) -> float:
         if isinstance(value, str) and allow_inf and value.strip().lower() in ('inf', '.inf'):
             return INF
+        if isinstance(value, int) and not isinstance(value, bool):
+            try:
+                value = float(value)
+            except OverflowError:
+                self.fail(where, f'{_shown(value)} is too large')
         if isinstance(value, bool) or not isinstance(value, (int, float)) or \
                 math.isnan(value) or (not allow_inf and not math.isfinite(value)):
             self.fail(where, f'must be a {"" if allow_inf else "finite "}number, '
-                             f'got {value!r}')
+                             f'got {_shown(value)}')
+        if low is not None and value < low:
+            self.fail(where, f'must be >= {low:g}, got {value!r}')
         return float(value)
 
     def interval(self, value, where) -> Interval:

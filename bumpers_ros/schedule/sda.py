@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 import math
 from typing import Dict, FrozenSet, List, Mapping, Optional, Sequence, Tuple
 
-from bumpers_ros.schedule.prerequisites import PrerequisiteObject
+from bumpers_ros.schedule.loops import Loop, LoopSet
+from bumpers_ros.schedule.prerequisites import PrerequisiteObject, RepeatPrerequisiteObject
 from bumpers_ros.schedule.resources import Restriction
 from bumpers_ros.schedule.tasks import Status, Task
 
@@ -62,12 +63,16 @@ class SDA:
     """Static dependency structure over ``tasks``: rows, columns, conditionals."""
 
     def __init__(self, tasks: Sequence[Task], pos: Sequence[PrerequisiteObject],
-                 conditionals: Sequence[Conditional] = ()):
+                 conditionals: Sequence[Conditional] = (), loops: Sequence[Loop] = ()):
         self.tasks = list(tasks)
         self.index = {t.name: k for k, t in enumerate(self.tasks)}
         for k, t in enumerate(self.tasks):
             t.index = k
         self.pos = list(pos)
+        self.loops = LoopSet(loops, self.index)
+        # per PO: None (an ordinary PO) or the RPO's lag (0 inside a loop, 1 cycle-RPO)
+        self.lag = [po.lag if isinstance(po, RepeatPrerequisiteObject) else None
+                    for po in self.pos]
         self.column: List[List[int]] = [[] for _ in self.tasks]   # POs task j depends on
         self.row: List[List[int]] = [[] for _ in self.tasks]      # POs that depend on task i
         self.po_ends: List[Tuple[int, int]] = []
@@ -84,8 +89,8 @@ class SDA:
 
     def _transitive_dependents(self) -> List[int]:
         """Task weight (4.7.2): how many tasks wait, directly or not, on each task."""
-        direct = [{self.po_ends[k][1] for k in self.row[i] if self.pos[k].active}
-                  for i in range(len(self.tasks))]
+        direct = [{self.po_ends[k][1] for k in self.row[i] if self.pos[k].active
+                   and not self.lag[k]} for i in range(len(self.tasks))]
         if not any(direct):
             return [0] * len(self.tasks)
         memo: Dict[int, frozenset] = {}
@@ -120,10 +125,21 @@ class SDA:
         prerequisite is evaporated has released j; any other keeps j waiting.
         """
         ready, due, by = -INF, INF, ''
+        loops = self.loops
+        n = state.iterations.get(j, 0) if loops else 0
         for k in self.column[j]:
             if not (self.pos[k].active or k in state.active):
                 continue
             i = self.po_ends[k][0]
+            lag = self.lag[k]
+            if lag is not None:            # an RPO (section 5.2)
+                need = n + 1 - lag
+                if need <= 0:              # the cycle-RPO is not in the SDA yet
+                    continue
+                if state.iterations.get(i, 0) < need:
+                    return None            # quiescent: waits for that iteration
+            elif loops and i in loops.of and not loops.done(state.iterations, loops.of[i]):
+                return None                # after a loop: waits for all of it
             end = state.finished.get(i)
             if end is None:
                 if i in state.evaporated:
@@ -131,9 +147,18 @@ class SDA:
                 return None
             po = self.pos[k]
             ready = max(ready, end + po.delay)
+            if lag is None and n > 0:      # a one-shot's deadline binds the first iteration
+                continue
             if end + po.deadline < due:
                 due, by = end + po.deadline, self.tasks[i].name
         return ready, due, by
+
+    def complete(self, state: SDAState, j: int) -> bool:
+        """Tell whether task j needs no more placing (finished; a loop: all iterations)."""
+        loop = self.loops.of.get(j) if self.loops else None
+        if loop is None:
+            return j in state.finished
+        return self.loops.done(state.iterations, loop)
 
     def status(self, state: SDAState, j: int) -> Status:
         """Return the CSO state of task j in this prefix."""
@@ -141,18 +166,20 @@ class SDA:
             return Status.FAILED
         if j in state.evaporated:
             return Status.EVAPORATED
+        if self.complete(state, j):
+            return Status.FINISHED
         if j in state.finished:
-            return Status.LOOPING if state.iterations.get(j, 0) and \
-                self._more_iterations(state, j) else Status.FINISHED
+            return Status.LOOPING
         return Status.WAITING if self.countdown(state, j) is None else Status.SCHEDULABLE
 
-    def _more_iterations(self, state: SDAState, j: int) -> bool:
-        bounds = self.tasks[j].repeat
-        return bool(bounds) and state.iterations.get(j, 0) < bounds[0]
-
     def pending(self, state: SDAState) -> List[int]:
-        """Tasks still to be placed (neither finished nor evaporated)."""
-        fin, eva = state.finished, state.evaporated
+        """Tasks still to be placed (neither complete nor evaporated)."""
+        eva = state.evaporated
+        if self.loops:
+            contingent = self.loops.contingencies
+            return [j for j in range(len(self.tasks)) if j not in eva and j not in contingent
+                    and not self.complete(state, j)]
+        fin = state.finished
         return [j for j in range(len(self.tasks)) if j not in fin and j not in eva]
 
     # --- scheduling a task --------------------------------------------------------------
@@ -187,7 +214,11 @@ class SDA:
             for r in c.restrictions:
                 delay = r.trigger[2] if r.trigger else 0.0
                 triggered.append((r, end + delay))
-        return SDAState(finished, evaporated, active, state.iterations, state.failed), \
+        iterations = state.iterations
+        if self.loops and j in self.loops.of:
+            iterations = dict(iterations)
+            iterations[j] = iterations.get(j, 0) + 1
+        return SDAState(finished, evaporated, active, iterations, state.failed), \
             triggered, notes
 
     def fail(self, state: SDAState, j: int) -> SDAState:
@@ -203,8 +234,8 @@ class SDA:
         nothing is left; what cannot be deleted holds a cycle of ordering constraints.
         """
         n = len(self.tasks)
-        need = [{self.po_ends[k][0] for k in self.column[j] if self.pos[k].active}
-                for j in range(n)]
+        need = [{self.po_ends[k][0] for k in self.column[j] if self.pos[k].active
+                 and not self.lag[k]} for j in range(n)]
         alive = set(range(n))
         clear = [j for j in alive if not need[j]]
         while clear:

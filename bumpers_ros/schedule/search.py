@@ -63,6 +63,7 @@ class StepRecord:
     reasons: Tuple[str, ...]
     notes: Tuple[str, ...] = ()
     due: float = INF
+    block: Optional[Tuple[int, int]] = None      # ends a condensed block: (length, times)
 
 
 class Prefix:
@@ -130,7 +131,10 @@ class Searcher:
         self.verbose = n <= 30
         self.sampled = 0.0
         self.thinned = 0                  # ready tasks dropped by thinning (section 4.2.2)
-        self.fast = (not sda.pos and not any(sda.conditionals)
+        self.condenser = None
+        self.noop = {j for lp in sda.loops.loops if lp.cycle
+                     for j in [sda.index[lp.cycle]]} if sda.loops else set()
+        self.fast = (not sda.pos and not any(sda.conditionals) and not sda.loops
                      and all(len(t.window.windows) == 1 for t in self.tasks)
                      and hasattr(domain, 'vector_delays')
                      and not domain.initial_world.restrictions)
@@ -308,11 +312,16 @@ class Searcher:
                 extra.append(ActiveRestriction(r, since, until))
             world = world.evolve(restrictions=world.restrictions + tuple(extra))
         world = world.expire(c.end)
-        pending = [j for j in prefix.pending
-                   if j != c.task and j not in sda_state.finished
-                   and j not in sda_state.evaporated] \
-            if (notes or len(sda_state.finished) != len(prefix.sda.finished) + 1) else \
-            [j for j in prefix.pending if j != c.task]
+        if self.sda.loops:
+            complete = self.sda.complete
+            pending = [j for j in prefix.pending if j not in sda_state.evaporated
+                       and not complete(sda_state, j)]
+        elif notes or len(sda_state.finished) != len(prefix.sda.finished) + 1:
+            pending = [j for j in prefix.pending
+                       if j != c.task and j not in sda_state.finished
+                       and j not in sda_state.evaporated]
+        else:
+            pending = [j for j in prefix.pending if j != c.task]
         step = StepRecord(c.task, c.transition, c.arrive, c.start, c.end,
                           (c.prereq_delay, c.transition.lower, c.due - prefix.now, c.rtt),
                           tuple(c.reasons), tuple(notes), c.due)
@@ -345,11 +354,19 @@ class Searcher:
             return 'absolute', (f'{self.tasks[j].name} can no longer meet its deadline '
                                 f'{self.v_due[j]:g} (earliest {float(ends[k]):g})')
         tasks = [self.tasks[j] for j in pending]
-        opt = self.domain.optimistic_delays(prefix.world, tasks)
+        if self.noop:                 # cycle-tasks (loops): no state, no delay
+            real = [t for t in tasks if t.index not in self.noop]
+            found = iter(self.domain.optimistic_delays(prefix.world, real))
+            opt = [0.0 if t.index in self.noop else next(found) for t in tasks]
+        else:
+            opt = self.domain.optimistic_delays(prefix.world, tasks)
         now, sda = prefix.now, self.sda
         earliest: Dict[int, float] = {}
         bound = now
         for j, task, d in zip(pending, tasks, opt):
+            if d == INF:             # the state object says its state is out of reach for good
+                self._fail(task.name, prefix)
+                return 'absolute', f'{task.name} can no longer reach its state'
             base = now + d
             due_rel = INF
             if self.has_pos and sda.column[j]:
@@ -383,7 +400,7 @@ class Searcher:
             waiting = []
             b = base if node == j else prefix.now
             for k in sda.column[node]:
-                if not sda.is_active(state, k):
+                if not sda.is_active(state, k) or sda.lag[k]:
                     continue
                 i = sda.po_ends[k][0]
                 po = sda.pos[k]
@@ -413,7 +430,7 @@ class Searcher:
             return
         tasks = [self.tasks[c.task] for c in cands]
         for k, c in enumerate(cands):
-            others = tasks[:k] + tasks[k + 1:]
+            others = [t for t in tasks[:k] + tasks[k + 1:] if t.index not in self.noop]
             c.rtt = c.transition.lower + self.domain.tour_time(c.child.world, c.end, others)
 
     def rate(self, prefix: Prefix, c: Candidate, sampled: float) -> None:
@@ -456,6 +473,9 @@ class Searcher:
         sda = self.sda
         n = len(sda)
         front_max, bush, backup_max, budget = self.options.limits(n)
+        if sda.loops and self.options.max_expansions is None:    # every planned iteration
+            steps = sum((t.repeat[1] if t.repeat else 1) for t in sda.tasks)
+            budget = self.options.limits(steps)[3]
         cpu0 = _time.process_time()
         root = Prefix(None, None, self.domain.initial_world, sda.initial(), self.t0, 0, None,
                       sda.pending(sda.initial()))
@@ -475,7 +495,7 @@ class Searcher:
         reason = 'infeasible: no schedule meets every constraint'
         optimize = self.options.optimize
         if optimize is None:       # structured problems; workstation tours use improve.py
-            optimize = n <= 40 and bool(sda.pos or any(sda.conditionals))
+            optimize = n <= 40 and bool(sda.pos or any(sda.conditionals)) and not sda.loops
         extra = self.options.optimize_expansions or 100 * n + 500
         best_done: Optional[Prefix] = None
         stats['pruned'] = 0
@@ -502,6 +522,18 @@ class Searcher:
                 stats['pruned'] += 1
                 continue
             prefix = front.pop(k)
+            if self.condenser is not None:
+                prefix = self.condenser.check(prefix)
+                if not prefix.pending:           # condensation finished the schedule
+                    if best_done is None or prefix.now < best_done.now - EPS:
+                        best_done = prefix
+                        stats['solutions'] += 1
+                        stats.setdefault('first_finish', round(prefix.now, 6))
+                        stats.setdefault('first_solution_expansions',
+                                         stats['prefixes_expanded'])
+                    if not optimize:
+                        return self._outcome(best_done, '', stats, cpu0)
+                    continue
             stats['prefixes_expanded'] += 1
             if last is not None and prefix.parent is not last:
                 stats['backtracks'] += 1
@@ -637,30 +669,35 @@ class Searcher:
         prefix = Prefix(None, None, self.domain.initial_world, sda.initial(), self.t0, 0,
                         None, sda.pending(sda.initial()))
         for j in order:
-            if j not in prefix.pending:
+            prefix = self.place(prefix, j, (reasons or {}).get(j, []))
+            if prefix is None:
                 return None
-            cd = sda.countdown(prefix.sda, j)
-            if cd is None:
-                return None
-            task = self.tasks[j]
-            tr = self.domain.transitions(prefix.world, prefix.now, [task])[0]
-            if tr is None:
-                return None
-            arrive = prefix.now + tr.lower
-            start = task.window.earliest_start(max(arrive, cd[0]), task.duration.lower)
-            if start is not None and prefix.world.restrictions:
-                start = self.held_state_allowed(prefix.world, task, start)
-            if start is None or start == INF:
-                return None
-            end = start + task.duration.lower
-            due = min(cd[1], task.window.deadline_for(start))
-            if end > due + EPS:
-                return None
-            c = Candidate(j, tr, arrive, cd[0], start, end, due, 'absolute',
-                          max(0.0, cd[0] - prefix.now),
-                          list((reasons or {}).get(j, [])))
-            prefix = self.make_child(prefix, c)
         return prefix
+
+    def place(self, prefix: Prefix, j: int, reasons=()) -> Optional[Prefix]:
+        """Extend a prefix with task j if every constraint allows it now (no search)."""
+        if j not in prefix.pending:
+            return None
+        cd = self.sda.countdown(prefix.sda, j) if self.sda.column[j] else (-INF, INF, '')
+        if cd is None:
+            return None
+        task = self.tasks[j]
+        tr = self.domain.transitions(prefix.world, prefix.now, [task])[0]
+        if tr is None:
+            return None
+        arrive = prefix.now + tr.lower
+        start = task.window.earliest_start(max(arrive, cd[0]), task.duration.lower)
+        if start is not None and prefix.world.restrictions:
+            start = self.held_state_allowed(prefix.world, task, start)
+        if start is None or start == INF:
+            return None
+        end = start + task.duration.lower
+        due = min(cd[1], task.window.deadline_for(start))
+        if end > due + EPS:
+            return None
+        c = Candidate(j, tr, arrive, cd[0], start, end, due, 'absolute',
+                      max(0.0, cd[0] - prefix.now), list(reasons))
+        return self.make_child(prefix, c)
 
     # --- trace and outcome ----------------------------------------------------------------
 

@@ -6,6 +6,8 @@ import time as _time
 from typing import Callable, List, Optional
 
 from bumpers_ros.schedule.itinerary import build_steps, Result
+from bumpers_ros.schedule.loops import block_spans, build_blocks, Condenser, \
+    contingency_steps, needed_records
 from bumpers_ros.schedule.problem import Problem
 from bumpers_ros.schedule.propagation import InconsistentConstraints, propagate
 from bumpers_ros.schedule.rating import Weights
@@ -14,7 +16,8 @@ from bumpers_ros.schedule.search import Searcher, SearchOptions
 
 PROPAGATE_MAX_TASKS = 300
 OPTIONS = ('improve', 'propagate', 'front', 'bushiness', 'backup', 'backup_factor', 'thin',
-           'max_expansions', 'weights', 'strategy', 'optimize', 'optimize_expansions')
+           'max_expansions', 'weights', 'strategy', 'optimize', 'optimize_expansions',
+           'loops')
 
 
 def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
@@ -41,12 +44,13 @@ def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
                         f'{search_opts.strategy!r}')
     tasks, pos = [dataclasses.replace(t) for t in problem.tasks], list(problem.pos)
     extra_stats = {}
-    sda = SDA(tasks, pos, problem.conditionals)
+    sda = SDA(tasks, pos, problem.conditionals, problem.loops)
     try:
         sda.reduce()
     except CycleError as exc:
         return _refused(problem, f'infeasible: {exc}', cpu0)
-    if opts.get('propagate', True) and sda.has_relative and len(tasks) <= PROPAGATE_MAX_TASKS:
+    if opts.get('propagate', True) and sda.has_relative and len(tasks) <= PROPAGATE_MAX_TASKS \
+            and not problem.loops:
         skip = {n for conds in sda.conditionals for c in conds for n in c.make_evaporate}
         try:
             implied = propagate(tasks, pos, problem.start_time, skip)
@@ -57,12 +61,16 @@ def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
                 t = tasks[sda.index[name]]
                 t.window = t.window.tightened(opens, deadline)
             pos = pos + implied.pos
-            sda = SDA(tasks, pos, problem.conditionals)
+            sda = SDA(tasks, pos, problem.conditionals, problem.loops)
         extra_stats['implied_constraints'] = [
             f'MAY-START {p.dependent} {p.delay:g} {p.prerequisite}' for p in implied.pos]
     searcher = Searcher(sda, problem.domain, problem.start_time, search_opts, trace)
+    if sda.loops and opts.get('loops', True):
+        searcher.condenser = Condenser(searcher, sda.loops, searcher._say)
     outcome = searcher.run()
     stats = {**outcome.stats, **extra_stats}
+    if searcher.condenser is not None:
+        stats.update(searcher.condenser.stats)
     if outcome.prefix is None:
         stats['cpu_time'] = round(_time.process_time() - cpu0, 6)
         return Result(problem.name, False, stats=stats, reason=outcome.reason)
@@ -71,15 +79,33 @@ def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
             and not any(sda.conditionals):
         final, saved = _improve(searcher, problem, final)
         stats['improved_by'] = round(saved, 6)
-    steps = build_steps(final.steps(), sda, problem.domain, problem.start_time)
+    records = final.steps()
+    if sda.loops:
+        spans = block_spans(records, sda, problem.domain, sda.loops)
+        groups = build_steps(records, sda, problem.domain, problem.start_time,
+                             only=needed_records(spans, len(records)))
+        steps = [st for g in groups if g is not None for st in g]
+    else:
+        steps = build_steps(records, sda, problem.domain, problem.start_time)
     tasks_steps = [s for s in steps if s['kind'] == 'task']
     finish = {'lower': tasks_steps[-1]['lower'] if tasks_steps else problem.start_time,
               'upper': tasks_steps[-1]['upper'] if tasks_steps else problem.start_time}
-    distances = [s.get('distance') for s in steps if s['kind'] == 'transition']
+    if sda.loops:
+        contingency = contingency_steps(searcher, final, problem.start_time)
+        steps = build_blocks(groups, records, sda, problem.domain, sda.loops, contingency,
+                             spans)
+        finish['lower'] = steps[-1]['lower'] if steps else finish['lower']
+        stats['unrolled_steps'] = len(records)
+        stats['output_steps'] = len(steps)
+    extra = getattr(problem.domain, 'itinerary_extra', None)
+    result_extra = extra() if extra is not None else {}
+    distances = [s.get('distance') for s in steps if s['kind'] == 'transition'] \
+        if not sda.loops else [r.transition.detail.get('distance') for r in records
+                               if r.transition.upper > 0 or r.transition.plan]
     if distances and all(isinstance(d, (int, float)) for d in distances):
         stats['tour_length'] = round(sum(distances), 6)
     stats['cpu_time'] = round(_time.process_time() - cpu0, 6)
-    return Result(problem.name, True, steps, finish, stats)
+    return Result(problem.name, True, steps, finish, stats, extra=result_extra)
 
 
 def _improve(searcher: Searcher, problem: Problem, final):

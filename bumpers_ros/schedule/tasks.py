@@ -117,7 +117,8 @@ class Task:
     window: ExecutionWindow = field(default_factory=ExecutionWindow)
     duration: Interval = ZERO
     utility: float = 0.0
-    repeat: Optional[Tuple[int, int]] = None       # iteration bounds: loops (chapter 5)
+    repeat: Optional[Tuple[int, int]] = None       # iteration bounds (min, max): loops (ch. 5)
+    loop: Optional[str] = None                     # the loop it belongs to (loops.py)
     index: int = -1                                # position in the SDA, set by the SDA
 
     def __repr__(self):

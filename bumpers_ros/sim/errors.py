@@ -168,6 +168,9 @@ class SteeringStepper:
 
     def command(self, angle: float) -> None:
         """Aim the wheel at ``angle`` (rad, left positive); the left stop or beyond homes it."""
+        # clamp in angle first: a finite but huge target (1e308) overflows int() otherwise
+        limit = self.model.steer_limit + self.model.steer_step
+        angle = min(max(float(angle), -limit), limit)
         steps = int(round(self._centre - angle / self.model.steer_step))
         self.target = min(max(steps, 0), 2 * self._centre)
         self.homing = self.target == 0

@@ -14,6 +14,7 @@ import numpy as np
 
 from bumpers_ros.sim.errors import Drift, Drive, Head, Slip, sonar_reading, SteeringStepper
 from bumpers_ros.sim.model import robot_model, RobotModel
+from bumpers_ros.sim.placement import FreeSpace
 from bumpers_ros.sim.tricycle import advance, TricyclePose, wrap
 from bumpers_ros.sim.world import FloorSurfaces, PyBulletWorld
 from bumpers_ros.world.map import Map, MapError, Pose2D
@@ -133,6 +134,7 @@ class Simulation:
         self.steering = SteeringStepper(self.model)
         self.head = Head(self.model)
         self.sonar_rate = float(sonar_rate)
+        self.free = FreeSpace(self.world, self.model.radius)
         self.physics = PyBulletWorld(self.world, self.model, gui=gui)
         self.floor = FloorSurfaces(self.world)
         self._tick = 0
@@ -148,10 +150,10 @@ class Simulation:
         self._steps = 0
         self._surface = self.floor.at(self.pose.x, self.pose.y)
         self.stats = {'pings': 0, 'collisions': 0}
-        if not self.place(self.start):
+        refused = self.place_error(self.start)
+        if refused is not None:
             self.close()
-            raise MapError(self.world.source, 'start',
-                           f'({self.start.x:g}, {self.start.y:g}) puts the robot body in a wall')
+            raise MapError(self.world.source, 'start', refused)
 
     @property
     def time(self) -> float:
@@ -177,23 +179,42 @@ class Simulation:
                 raise ValueError('head angle and speed must be finite')
             self.head.command(float(head), float(head_speed), self.rng)
 
+    def set_sonar_rate(self, rate: float) -> None:
+        """Change the periodic ping rate (pings per sim second, 0 = off) from now on."""
+        if not (math.isfinite(rate) and rate >= 0):
+            raise ValueError(f'sonar_rate: {rate!r} must be a finite number >= 0')
+        self.sonar_rate = float(rate)
+        self._next_periodic = self.time
+
     def ping(self) -> None:
         """Request one ping, the ``(measure-distance)``; pings queue while one is in flight."""
         self._queued = min(self._queued + 1, MAX_QUEUED_PINGS)
 
     def place(self, pose: Pose2D) -> bool:
-        """Place the robot (stopped); False, and nothing moves, if it would touch a wall."""
+        """Place the robot (stopped); False, and nothing moves, if it cannot stand there."""
+        return self.place_error(pose) is None
+
+    def place_error(self, pose: Pose2D) -> Optional[str]:
+        """Place the robot (stopped) and return None, or say why not and leave it where it is.
+
+        The pose must lie in the true world's free space (:class:`FreeSpace`: inside the map
+        bounds and the building, outside closed obstacles, a body radius off every wall) and
+        the PyBullet body must touch nothing there.
+        """
+        refused = self.free.error(pose)
+        if refused is not None:
+            return refused
         old = self.pose
         self.physics.place_robot(pose[0], pose[1], pose[2])
         if self.physics.contacts():
             self.physics.place_robot(old.x, old.y, old.theta)
-            return False
+            return f'({pose[0]:.3f}, {pose[1]:.3f}) puts the robot body in a wall'
         self.pose = TricyclePose(float(pose[0]), float(pose[1]), wrap(float(pose[2])))
         self.drive.stop()
         self.yaw_rate = 0.0
         self._surface = self.floor.at(self.pose.x, self.pose.y)
         self._new_course()
-        return True
+        return None
 
     def _new_course(self) -> None:
         """Steering commanded or robot placed: Figure 2.16's drift is measured from here."""

@@ -167,12 +167,14 @@ def placement_problems(m, radius: float) -> List[str]:
     """Why a map's places do not suit a robot of ``radius``: too near a wall, or unreachable.
 
     Free space is the walls' bounding box less every wall grown by ``radius`` (seed section
-    2.5: the robot becomes a point); every place must lie in the same piece of it.
+    2.5: the robot becomes a point); every place must lie in the same piece of it. The map
+    loader's warnings (collinear walls that overlap: a duplicated wall) count as problems
+    too, so a generated or shipped map has none.
     """
     from shapely.geometry import box, Point
     from shapely.ops import unary_union
 
-    problems = []
+    problems = list(m.warnings)
     walls = unary_union([w.geometry for w in m.walls])
     named = dict(m.places)
     named.setdefault('robot_start', m.robot_start)

@@ -130,6 +130,7 @@ class Map:
     default_surface: str = 'tile'
     description: str = ''
     amounts: Mapping[str, float] = field(default_factory=dict)
+    warnings: Tuple[str, ...] = ()     # entries that load but are likely mistakes
 
     def edges(self) -> List[Edge]:
         """Every straight wall side in the map."""
@@ -285,11 +286,49 @@ def parse_map(data, source: str = '<map>') -> Map:
 
     m = Map(name=name, source=source, robot_start=start, places=places, walls=walls,
             floors=floors, uncertain=groups, default_surface=surface,
-            description=str(data.get('description', '')))
+            description=str(data.get('description', '')),
+            warnings=tuple(f'{source}: {w}' for w in collinear_overlaps(walls)))
     for entry, pose in [('robot_start', start)] + [(f'places.{k}', v) for k, v in places.items()]:
         if m.point_in_wall(pose.x, pose.y):
             raise MapError(source, entry, f'({pose.x:g}, {pose.y:g}) lies inside a wall')
     return m
+
+
+def collinear_overlaps(walls: Sequence[Wall], tolerance: float = 1e-3) -> List[str]:
+    """Describe every pair of walls with collinear sides that overlap or repeat each other.
+
+    Such walls load (the route planner merges them into one line), but they are usually a
+    copy-and-paste slip, and a duplicate would otherwise count as a second wall for typing.
+    """
+    buckets: Dict[Tuple[int, int], List[Tuple[int, Edge, float, float]]] = {}
+    for k, w in enumerate(walls):
+        for e in w.edges():
+            length = e.length
+            ang = math.atan2(e.b[1] - e.a[1], e.b[0] - e.a[0]) % math.pi
+            if ang > math.pi - tolerance:
+                ang -= math.pi
+            ux, uy = math.cos(ang), math.sin(ang)
+            off = -uy * e.a[0] + ux * e.a[1]
+            t0, t1 = sorted((ux * e.a[0] + uy * e.a[1], ux * e.b[0] + uy * e.b[1]))
+            if length > tolerance:
+                key = (int(math.floor(ang / tolerance)), int(math.floor(off / tolerance)))
+                buckets.setdefault(key, []).append((k, e, t0, t1))
+    out, seen = [], set()
+    for (ka, ko), items in buckets.items():
+        near = [it for da in (-1, 0, 1) for do in (-1, 0, 1)
+                for it in buckets.get((ka + da, ko + do), ())]
+        for k, e, t0, t1 in items:
+            for k2, e2, s0, s1 in near:
+                pair = tuple(sorted((e.id, e2.id)))
+                if e2 is e or pair in seen or (k == k2 and walls[k].closed):
+                    continue
+                overlap = min(t1, s1) - max(t0, s0)
+                if overlap > tolerance:
+                    seen.add(pair)
+                    out.append(f'walls {walls[k].id} and {walls[k2].id}: sides {e.id} and '
+                               f'{e2.id} are collinear and overlap by {overlap:.3f} m '
+                               f'(merged into one wall for planning)')
+    return sorted(out)
 
 
 def _no_unknown(entry: dict, allowed: Iterable[str], source: str, where: str) -> None:

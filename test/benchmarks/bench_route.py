@@ -12,6 +12,8 @@ Goals (DESIGN.md, issue 3): office preprocessed in under 5 s, a query under 50 m
 """
 
 import argparse
+from dataclasses import replace
+import os
 from pathlib import Path
 import random
 import statistics
@@ -23,14 +25,18 @@ sys.path.insert(0, str(ROOT))
 
 from bumpers_ros.paths import config_path  # noqa: E402
 from bumpers_ros.route.planner import RoutePlanner, RouteRefusal  # noqa: E402
+from bumpers_ros.route.settings import load_settings  # noqa: E402
 from bumpers_ros.world import load_map, load_robot, parse_map  # noqa: E402
 from bumpers_ros.world.generate import BENCHMARK_SIZES, office_floor, segment_count  # noqa
+
+
+SETTINGS = None      # the default settings file; --no-visibility replaces it
 
 
 def measure(m, radius, d_max, pairs, repeat, seed=0):
     """Preprocess once (timed) and run seeded place-pair queries (each the best of repeat)."""
     t0 = time.perf_counter()
-    planner = RoutePlanner(m, radius, d_max)
+    planner = RoutePlanner(m, radius, d_max, SETTINGS)
     pre = time.perf_counter() - t0
     names = sorted(m.places)
     rng = random.Random(seed)
@@ -76,10 +82,19 @@ def main(argv=None) -> int:
                         help='runs of each query; the best counts (the machine is shared)')
     parser.add_argument('--sizes', default='50,200,800,3200',
                         help='generated office sizes (wall segments) for the scaling table')
+    parser.add_argument('--no-visibility', action='store_true',
+                        help='type regions by every wall within D_max (regions.visibility '
+                        'false): what visibility-aware typing costs and saves')
     args = parser.parse_args(argv)
     robot = load_robot(config_path('robot.yaml'))
     r, d = robot.radius, robot.d_max
-    print(f'R = {r:.4f} m, D_max = {d:.3f} m, settings config/route_planner.yaml')
+    global SETTINGS
+    if args.no_visibility:
+        s = load_settings(config_path('route_planner.yaml'))
+        SETTINGS = replace(s, typing=replace(s.typing, visibility=False))
+    print(f'R = {r:.4f} m, D_max = {d:.3f} m, settings config/route_planner.yaml'
+          f'{" with visibility off" if args.no_visibility else ""}; load average '
+          f'{" ".join(f"{v:.2f}" for v in os.getloadavg())}')
     print('\nSeed maps')
     print(HEADER)
     for path in sorted((ROOT / 'maps').glob('*.yaml')):
@@ -98,6 +113,7 @@ def main(argv=None) -> int:
         label = f'office {rooms[0]}x{rooms[1]}'
         print(row(label, segment_count(doc), *measure(m, r, d, args.pairs, args.repeat)),
               flush=True)
+    print(f'\nload average at the end {" ".join(f"{v:.2f}" for v in os.getloadavg())}')
     return 0
 
 

@@ -168,6 +168,8 @@ def build(doc: Mapping, start: Mapping, fail) -> PhysicsDomain:
             continue
         if key not in physics:
             fail(f'start.{key}', f'not a resource of physics (known: {", ".join(physics)})')
+        if not physics[key].move(value, None, 0.0):
+            fail(f'start.{key}', f'state {value!r} is out of its range')
         values[key] = value
     missing = [p for p in physics if p not in values]
     if missing:

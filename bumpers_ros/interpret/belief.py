@@ -1,0 +1,230 @@
+"""The robot's belief about its pose, from its own counters and sonar only (seed 2.2, 2.6.1).
+
+An extended Kalman filter over (x, y, yaw, steering offset) of the body centre: the shaft
+encoder and the steering counter move it (tricycle kinematics), Figure 2.16's lateral drift
+and the lost steering pulses widen it, and each sonar reading that matches the map within a
+gate pulls it back. The steering offset is the wheel's angle off its counter (lost pulses,
+section 2.2.1): the wall readings make it observable, so a wheel out of step is corrected
+from the heading drift it causes, as the seed's robot does between homings.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+from bumpers_ros.interpret.geometry import WallSet, wrap
+
+
+@dataclass
+class BeliefSettings:
+    """Noise figures of the filter (SI units; config/interpreter.yaml)."""
+
+    wheelbase: float = 0.25
+    half_angle: float = math.radians(10.0)
+    d_max: float = 2.591
+    rays: int = 21
+    drift_per_m: float = 0.10        # rad sd of heading walk per sqrt(m) (Figure 2.16 trend)
+    slip_sd: float = 0.02            # relative sd of the encoder (per-run bias)
+    lateral_sd: float = 0.01         # m per sqrt(m) of unmodelled sideways slip
+    step: float = math.radians(1.8)  # one steering pulse
+    lost_p: float = 0.02             # chance a commanded pulse is lost
+    knock_per_m: float = 1.0         # knocks per metre (a transient steering step)
+    beta_walk: float = 0.3           # steps per sqrt(m) the wheel may slip off its counter
+    lost_weight: float = 3.0         # a lost pulse is a jump: widen more than its variance
+    sonar_rel: float = 0.01          # sonar error, relative
+    sonar_abs: float = 0.003         # sonar error, absolute (m)
+    sonar_model: float = 0.03        # m sd added for the head error and the map's tolerance
+    gate: float = 3.0                # innovation gate, standard deviations
+    gate_floor: float = 0.15         # ... but at least this many metres
+    lost_after: int = 5              # readings in a row outside the gate: widen the belief
+
+
+@dataclass
+class Correction:
+    """One sonar reading compared with the map: used (or why not), innovation."""
+
+    stamp: float
+    used: bool
+    reading: float
+    predicted: float
+    reason: str = ''
+
+
+@dataclass
+class Belief:
+    """EKF state: x, y, yaw of the body centre, steering offset (rad); covariance P."""
+
+    settings: BeliefSettings
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+    beta: float = 0.0
+    P: np.ndarray = field(default_factory=lambda: np.diag([1e-4, 1e-4, 1e-4, 1e-6]))
+    history: List[Tuple[float, np.ndarray]] = field(default_factory=list)
+    corrections: int = 0
+    rejected: int = 0
+    gated: int = 0                   # readings in a row outside the gate
+    relocated: int = 0               # times the belief was widened after losing track
+
+    @classmethod
+    def at(cls, settings: BeliefSettings, x: float, y: float, yaw: float,
+           sd_xy: float = 0.05, sd_yaw: float = math.radians(2.0)) -> 'Belief':
+        """Start a belief at a known pose with the given uncertainty."""
+        return cls(settings, x, y, yaw, 0.0, np.diag([sd_xy ** 2, sd_xy ** 2, sd_yaw ** 2,
+                                                      (0.5 * settings.step) ** 2]))
+
+    @property
+    def state(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.yaw, self.beta])
+
+    def _set(self, v: np.ndarray) -> None:
+        self.x, self.y, self.yaw, self.beta = float(v[0]), float(v[1]), wrap(float(v[2])), \
+            float(v[3])
+
+    def predict(self, ds: float, steering: float, stamp: float) -> None:
+        """Roll ``ds`` m of encoder travel at the counter's steering angle (tricycle model)."""
+        s = self.settings
+        if ds:
+            L = s.wheelbase
+            alpha = steering + self.beta
+            half = 0.5 * L
+            c, sn = math.cos(self.yaw), math.sin(self.yaw)
+            rx, ry = self.x - half * c, self.y - half * sn
+            dth = ds * math.sin(alpha) / L
+            mid = self.yaw + 0.5 * dth
+            dr = ds * math.cos(alpha)
+            rx += dr * math.cos(mid)
+            ry += dr * math.sin(mid)
+            th = self.yaw + dth
+            nx, ny = rx + half * math.cos(th), ry + half * math.sin(th)
+            # Jacobian of the motion (midpoint rule, numerically small terms kept simple)
+            F = np.eye(4)
+            F[0, 2] = -dr * math.sin(mid) + half * (sn - math.sin(th))
+            F[1, 2] = dr * math.cos(mid) - half * (c - math.cos(th))
+            dth_db = ds * math.cos(alpha) / L
+            F[2, 3] = dth_db
+            F[0, 3] = -ds * math.sin(alpha) * math.cos(mid) - half * math.sin(th) * dth_db
+            F[1, 3] = -ds * math.sin(alpha) * math.sin(mid) + half * math.cos(th) * dth_db
+            a = abs(ds)
+            along = (s.slip_sd * a) ** 2 + 1e-6 * a
+            side = s.lateral_sd ** 2 * a
+            Q = np.zeros((4, 4))
+            Q[0, 0] = along * math.cos(mid) ** 2 + side * math.sin(mid) ** 2
+            Q[1, 1] = along * math.sin(mid) ** 2 + side * math.cos(mid) ** 2
+            Q[0, 1] = Q[1, 0] = (along - side) * math.cos(mid) * math.sin(mid)
+            knock = s.step * 0.03 / L          # heading a knock leaves (3 cm held aside)
+            Q[2, 2] = s.drift_per_m ** 2 * a + s.knock_per_m * a * knock ** 2
+            Q[3, 3] = (s.beta_walk * s.step) ** 2 * a   # lasting unpulsed steps
+            self.P = F @ self.P @ F.T + Q
+            self.x, self.y, self.yaw = nx, ny, wrap(th)
+        self.history.append((stamp, self.state))
+        if len(self.history) > 400:
+            del self.history[:200]
+
+    def steering_commanded(self, pulses: int) -> None:
+        """Widen the offset's variance: a steering move of ``pulses`` steps may lose some."""
+        s = self.settings
+        self.P[3, 3] += abs(int(pulses)) * s.lost_p * s.lost_weight * s.step ** 2
+
+    def homed(self) -> None:
+        """Reset the offset: the limit switch put wheel and counter back in step."""
+        self.beta = 0.0
+        self.P[3, :] = self.P[:, 3] = 0.0
+        self.P[3, 3] = 1e-6
+
+    def pose_at(self, stamp: float) -> np.ndarray:
+        """Return the belief state at an earlier time (a reading's emission), or now."""
+        for t, v in reversed(self.history):
+            if t <= stamp + 1e-9:
+                return v
+        return self.state
+
+    def predict_reading(self, walls: WallSet, v: np.ndarray, head: float) -> float:
+        """Predict the reading from state ``v`` with the head at ``head`` (inf: no echo)."""
+        s = self.settings
+        return walls.fan(v[0], v[1], v[2] + head, s.half_angle, s.d_max, s.rays)
+
+    def update(self, walls: WallSet, reading: float, head: float, stamp: float,
+               only: Optional[set] = None) -> Correction:
+        """Correct the belief with one wall echo read at ``stamp`` with the head at ``head``.
+
+        ``only``: wall ids a reading must return from to be used (None: any wall).
+        """
+        s = self.settings
+        if not math.isfinite(reading) or reading >= s.d_max - 0.05:
+            return Correction(stamp, False, reading, math.nan, 'no echo')
+        past = self.pose_at(stamp)
+        # a cone reaching into a map part not placed yet may see walls elsewhere: only a
+        # reading that agrees closely with the map (a wall that only slides along itself)
+        uncertain = walls.fan_uncertain(past[0], past[1], past[2] + head, s.half_angle,
+                                        s.d_max, s.rays)
+        predicted = self.predict_reading(walls, past, head)
+        if only is not None and walls.hit_wall(past[0], past[1], past[2] + head, s.half_angle,
+                                               s.d_max, s.rays) not in only:
+            return Correction(stamp, False, reading, predicted, 'not a followed wall')
+        if walls.near_corner(past[0], past[1], past[2] + head, s.half_angle, s.d_max, s.rays):
+            self.rejected += 1
+            return Correction(stamp, False, reading, predicted, 'a wall end')
+        if not math.isfinite(predicted) or predicted >= s.d_max - 0.05:
+            self.rejected += 1
+            return Correction(stamp, False, reading, predicted, 'no wall expected')
+        H = np.zeros(4)
+        for i, eps in ((0, 1e-3), (1, 1e-3), (2, 1e-3)):
+            v = past.copy()
+            v[i] += eps
+            h = self.predict_reading(walls, v, head)
+            if not math.isfinite(h):
+                v[i] -= 2 * eps
+                h2 = self.predict_reading(walls, v, head)
+                H[i] = (predicted - h2) / eps if math.isfinite(h2) else 0.0
+            else:
+                H[i] = (h - predicted) / eps
+        R = (max(s.sonar_abs, s.sonar_rel * reading) ** 2 + s.sonar_model ** 2)
+        S = float(H @ self.P @ H + R)
+        innovation = reading - predicted
+        gate = max(s.gate * math.sqrt(S), s.gate_floor)
+        if uncertain and innovation > max(2.0 * math.sqrt(R), 0.05):
+            # a map part not placed yet: a reading longer than the map says may look into
+            # an opening that lies elsewhere; a shorter one cannot (walls only slide)
+            self.rejected += 1
+            return Correction(stamp, False, reading, predicted, 'longer, uncertain walls')
+        if abs(innovation) > gate:
+            self.rejected += 1
+            self.gated += 1
+            if self.gated >= s.lost_after:
+                # readings keep disagreeing: the belief is lost; widen it to take them again
+                self.P[0, 0] += 0.3 ** 2
+                self.P[1, 1] += 0.3 ** 2
+                self.P[2, 2] += math.radians(10) ** 2
+                self.P[3, 3] += (2 * s.step) ** 2
+                self.gated = 0
+                self.relocated += 1
+            return Correction(stamp, False, reading, predicted, 'outside the gate')
+        self.gated = 0
+        K = self.P @ H / S
+        self._set(self.state + K * innovation)
+        self.P = (np.eye(4) - np.outer(K, H)) @ self.P
+        self.P = 0.5 * (self.P + self.P.T)
+        # readings already queued were taken from the old estimate: shift the history too
+        shift = K * innovation
+        self.history = [(t, v + shift) for t, v in self.history[-50:]]
+        self.corrections += 1
+        return Correction(stamp, True, reading, predicted)
+
+    def shift(self, dx: float, dy: float) -> None:
+        """Move the belief (a landmark placed it), keeping its uncertainty."""
+        self.x += dx
+        self.y += dy
+        self.history = [(t, v + np.array([dx, dy, 0.0, 0.0])) for t, v in self.history[-50:]]
+
+    def sd(self) -> Tuple[float, float, float]:
+        """Return the standard deviations of x, y and yaw."""
+        d = np.sqrt(np.maximum(np.diag(self.P), 0.0))
+        return float(d[0]), float(d[1]), float(d[2])
+
+
+def no_echo(reading: Optional[float], max_range: float) -> bool:
+    """Tell a reading meaning 'nothing in range': +inf (REP 117), NaN, or max_range."""
+    return reading is None or not math.isfinite(reading) or reading >= max_range - 1e-6

@@ -1,0 +1,1034 @@
+"""The executor: runs a robot program closed-loop on the robot's own counters and sonar (1.3.2).
+
+It is fed what the robot reports (:meth:`Executor.on_counters`, :meth:`on_reading`,
+:meth:`on_collision`) and drives it through a :class:`RobotInterface` (the pure simulator in
+unit tests, the simulator node over ROS). It never sees the true pose: the belief pose comes
+from the encoder and the steering counter and is corrected by every reading that matches the
+map (section 2.6.1's 45-degree wall look among them). Loops end on their run-time events
+(section 5.4): the n-th opening on a side, a far wall, a position, the goal. An opening seen
+moves the rest of the route with the uncertain group it belongs to, so the robot turns where
+the corridor really is. A loop whose bounds pass without its event runs its contingency (by
+default: drive off, ``plan_failed``). Progress is compared with the itinerary's lower / safe /
+upper times (section 4.6).
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Any, Callable, Dict, List, Optional, Protocol, Sequence, Tuple
+
+import numpy as np
+
+from bumpers_ros.interpret.belief import Belief, BeliefSettings, no_echo
+from bumpers_ros.interpret.geometry import Polyline, pure_pursuit, WallSet, wrap
+from bumpers_ros.interpret.program import Instruction, instruction_text, Loop, Program
+from bumpers_ros.world.map import Map
+
+SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
+
+
+class RobotInterface(Protocol):
+    """What the executor may tell the robot (the simulator's /robot/cmd and /robot/ping)."""
+
+    def command(self, drive: Optional[float] = None, steering: Optional[float] = None,
+                head: Optional[float] = None, head_speed: float = 0.0) -> None:
+        """Drive speed (m/s, 0 = off), steering and head targets (rad), head speed (rad/s)."""
+
+    def ping(self) -> None:
+        """Request one sonar reading."""
+
+
+@dataclass
+class RobotLimits:
+    """The robot numbers the executor needs (config/robot.yaml), SI units."""
+
+    wheelbase: float = 0.25
+    radius: float = 0.2286
+    speeds: Tuple[float, float, float] = (0.06096, 0.12192, 0.3048)
+    acceleration: float = 0.3
+    coast_deceleration: float = 0.3
+    steer_limit: float = math.radians(59.4)
+    steer_step: float = math.radians(1.8)
+    head_rate: float = math.radians(18.0)
+    d_max: float = 2.591
+    half_angle: float = math.radians(10.0)
+    rays: int = 21
+
+    @classmethod
+    def from_model(cls, m) -> 'RobotLimits':
+        """Take the numbers from a :class:`bumpers_ros.sim.model.RobotModel`."""
+        decel = min(s.coast_deceleration for s in m.surfaces.values())
+        return cls(m.wheelbase, m.radius, tuple(m.speeds), m.acceleration, decel,
+                   m.steer_limit, m.steer_step, m.head_rate, m.d_max, m.sonar_half_angle,
+                   m.sonar_rays)
+
+
+@dataclass
+class Reading:
+    """One sonar reading as the interpreter gets it: inf (or max_range) = no echo."""
+
+    stamp: float
+    range: float
+    head: float                 # head counter angle at emission (rad)
+    max_range: float
+
+
+@dataclass
+class Outcome:
+    """How a run ended (bumpers/result/1)."""
+
+    outcome: str                # arrived | collided | plan_failed | cancelled
+    reason: str
+    time: float
+    distance: float
+    belief: Tuple[float, float, float]
+    instructions: int
+
+
+@dataclass
+class _Frame:
+    nodes: Sequence[Any]
+    loop: Optional[Loop] = None
+    i: int = 0
+    iterations: int = 0
+    started_at: float = 0.0
+    watch: Optional['_Watch'] = None
+    contingency: bool = False
+    iter_encoder: float = 0.0
+
+
+@dataclass
+class _Watch:
+    """State of one loop's UNTIL event detector."""
+
+    until: Dict[str, Any]
+    seen: bool = False
+    count: int = 0
+    open_now: bool = False
+    first_open: Optional[Tuple[float, float]] = None     # (stamp, position) of the run
+    detail: Dict[str, Any] = field(default_factory=dict)
+
+
+class Executor:
+    """Run one :class:`Program` against a robot; feed it counters and readings, call tick()."""
+
+    def __init__(self, program: Program, nominal: Map, robot: RobotInterface,
+                 limits: Optional[RobotLimits] = None, log: Optional[Callable] = None):
+        self.program = program
+        self.map = nominal
+        self.robot = robot
+        self.lim = limits or RobotLimits()
+        self.log = log or (lambda *a: None)
+        route = program.route
+        self.segments: List[dict] = list(route.get('segments', []))
+        starts, acc = [], 0.0
+        for s in self.segments:
+            starts.append(float(s.get('start', acc)))
+            acc = starts[-1] + float(s.get('length', 0.0))
+        self.seg_start = starts
+        self.route_length = float(route.get('length', acc))
+        start = route.get('start_pose') or self._entry(0)
+        self.belief = Belief.at(BeliefSettings(
+            wheelbase=self.lim.wheelbase, half_angle=self.lim.half_angle, d_max=self.lim.d_max,
+            rays=self.lim.rays, step=self.lim.steer_step), *start)
+        self.walls = WallSet(nominal)
+        self.offset = np.zeros(2)       # how far observed landmarks moved the route's rest
+        self.anchored_segment = -1
+        self.amounts: Dict[str, float] = {}
+        self.stack: List[_Frame] = [_Frame(program.body)]
+        self.now: Optional[float] = None
+        self.t0: Optional[float] = None
+        self.encoder: Optional[float] = None
+        self.encoder0 = 0.0
+        self.steer_counter = 0.0
+        self.head_counter = 0.0
+        self.speed = self.lim.speeds[-1]
+        self.drive_on = False
+        self.steer_cmd = 0.0
+        self.head_target = 0.0
+        self.segment = 0
+        self.path: Optional[Polyline] = None
+        self.path_s = 0.0
+        self.position = 0.0
+        self.executed = 0
+        self.current: Optional[Instruction] = None
+        self.block: Optional[Dict[str, Any]] = None
+        self.outcome: Optional[Outcome] = None
+        self.trace: List[Tuple[float, float, float]] = []       # believed path
+        self.hits: List[Tuple[float, float]] = []               # sonar hits on the belief
+        self.events: List[Dict[str, Any]] = []
+        self.awaiting_reading = False
+        self.goal_tolerance = 0.5
+        self._goal_closest = math.inf
+        self.correct_in_3f = False
+        self.turn_radius = 0.6         # m, fillet between two wall-following courses
+        self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
+        self.path_scale = 1.0
+        self.autocorrect = 0.1        # m between servo corrections while an op blocks
+        self._corrected_at = 0.0
+        self._follow(0)
+
+    # --- feedback from the robot -------------------------------------------------------
+    def on_counters(self, stamp: float, encoder: float, steering: float, head: float) -> None:
+        """Take the robot's counters (joint_states): move the belief by the encoder."""
+        if self.t0 is None:
+            self.t0 = stamp
+            self.encoder0 = encoder
+        if self.encoder is not None:
+            self.belief.predict(encoder - self.encoder, self.steer_counter, stamp)
+        else:
+            self.belief.predict(0.0, steering, stamp)
+        self.encoder, self.steer_counter, self.head_counter = encoder, steering, head
+        self.now = stamp
+        self._update_position()
+        if self.block is not None and self.drive_on and self.autocorrect > 0 and \
+                self.block['kind'] in ('measure', 'wait', 'travel', 'scan', 'turn', 'goal',
+                                       'stop_near_wall', 'position') and \
+                encoder - self._corrected_at >= self.autocorrect:
+            self._correct()
+        if not self.trace or math.hypot(self.trace[-1][0] - self.belief.x,
+                                        self.trace[-1][1] - self.belief.y) > 0.05:
+            self.trace.append((self.belief.x, self.belief.y, stamp))
+
+    def on_reading(self, r: Reading) -> None:
+        """One sonar reading: correct the belief, feed the loop events, unblock a measure."""
+        if self.outcome is not None:
+            return
+        empty = no_echo(r.range, r.max_range)
+        value = math.inf if empty else float(r.range)
+        if not empty:
+            past = self.belief.pose_at(r.stamp)
+            d = past[2] + r.head
+            self.hits.append((past[0] + value * math.cos(d), past[1] + value * math.sin(d)))
+            seg = self.segments[self.segment] if self.segments else {}
+            # in a 3F stretch the cone meets corners and jambs from every side: hold the
+            # belief on the counters there; correct it where a wall is being followed
+            if seg.get('feedback', 'follow_wall') == 'follow_wall' or self.correct_in_3f:
+                self.belief.update(self.walls, value, r.head, r.stamp)
+            else:
+                # only from the walls followed just before and just after
+                near = {_wall_id(self.segments[j])
+                        for j in (self.segment - 1, self.segment + 1)
+                        if 0 <= j < len(self.segments)} - {None}
+                if near:
+                    self.belief.update(self.walls, value, r.head, r.stamp, only=near)
+            self._update_position()
+        for frame in self.stack:
+            if frame.watch is not None and not frame.watch.seen:
+                self._watch_reading(frame, value, r)
+        if self.drive_on and abs(wrap(r.head)) < math.radians(25) and \
+                value < self.lim.radius + self.safety_margin:
+            # the last line of defence: a wall right ahead whatever the plan says
+            self._finish('plan_failed', f'a wall {value:.2f} m ahead: stopped short of it')
+            return
+        if self.block and self.block.get('kind') in ('measure', 'stop_near_wall', 'scan'):
+            self.block['reading'] = value
+        self.awaiting_reading = False
+
+    def on_collision(self, stamp: float, wall: str = '') -> None:
+        """End the run: the body touched a wall (the bumper switch)."""
+        self._finish('collided', f'touched {wall or "a wall"} at sim time {stamp:.1f} s')
+
+    def cancel(self) -> None:
+        """Stop the robot and end the run as cancelled."""
+        self._finish('cancelled', 'cancelled on request')
+
+    # --- the interpreter loop ----------------------------------------------------------
+    def tick(self) -> Optional[Outcome]:
+        """Run instructions until one blocks; return the outcome once the program ended."""
+        if self.outcome is not None or self.now is None:
+            return self.outcome
+        for _ in range(200):
+            if self.block is not None and not self._blocked_done():
+                break
+            if self.block is not None:
+                self.block = None
+                self._after_instruction()
+            if self.outcome is not None:
+                break
+            node = self._next()
+            if node is None:
+                if self.outcome is None:
+                    gx, gy = self.goal_point()
+                    off = math.hypot(self.belief.x - gx, self.belief.y - gy)
+                    if off <= self.goal_tolerance:
+                        self._finish('arrived', f'at the goal ({off:.2f} m by the belief)')
+                    else:
+                        self._finish('plan_failed', f'the program ended {off:.2f} m from the '
+                                     'goal by the belief')
+                break
+            if isinstance(node, Loop):
+                self._enter(node)
+                continue
+            self.current = node
+            self.executed += 1
+            self._start(node)
+            if self.block is None:
+                self._after_instruction()
+        return self.outcome
+
+    # --- program counter ---------------------------------------------------------------
+    def _next(self):
+        while self.stack:
+            f = self.stack[-1]
+            if f.i < len(f.nodes):
+                node = f.nodes[f.i]
+                f.i += 1
+                return node
+            if f.loop is None or f.contingency:
+                self.stack.pop()
+                if not self.stack:
+                    return None
+                continue
+            f.iterations += 1
+            if self._loop_over(f):
+                continue
+            f.i = 0
+            if f.loop.every:
+                # WHEN (CHANGE 'position d): the next iteration starts d after this one did
+                due = max(f.iter_encoder + f.loop.every, self.encoder)
+                f.iter_encoder = due
+                if due - self.encoder > 1e-4 and self.drive_on:
+                    return Instruction('wait', {'distance': due - self.encoder})
+        return None
+
+    def _enter(self, loop: Loop) -> None:
+        watch = _Watch(dict(loop.until)) if loop.until else None
+        frame = _Frame(loop.body, loop, started_at=self.now or 0.0, watch=watch,
+                       iter_encoder=self.encoder or 0.0)
+        if watch is not None and watch.until.get('event') == 'opening':
+            watch.count = self._openings_passed(watch.until)
+        self.stack.append(frame)
+        self.log(f'enter loop (segment {loop.segment}) until {loop.until}')
+
+    def _after_instruction(self) -> None:
+        """After each instruction: end a loop whose event was seen, or whose bounds passed."""
+        for k in range(len(self.stack) - 1, 0, -1):
+            f = self.stack[k]
+            if f.loop is None or f.contingency:
+                continue
+            if f.watch is not None and self._event_seen(f):
+                self.log(f'loop event {f.watch.until.get("event")} seen at '
+                         f'{self.position:.2f} m')
+                del self.stack[k:]
+                self._on_event(f)
+                return
+            reason = self._overdue(f)
+            if reason:
+                self._contingency(k, reason)
+                return
+
+    def _loop_over(self, f: _Frame) -> bool:
+        """Decide at an iteration's end whether the loop is done or has failed."""
+        if f.watch is not None and self._event_seen(f):
+            self.stack.pop()
+            self._on_event(f)
+            return True
+        times = f.loop.times
+        if times and times[1] is not None and f.iterations >= times[1]:
+            if f.watch is None:
+                self.stack.pop()
+                return True
+            self._contingency(len(self.stack) - 1,
+                              f'{times[1]} iterations passed without {_event_name(f.watch)}')
+            return True
+        if f.watch is None and times and times[1] is None and f.iterations >= times[0]:
+            self.stack.pop()
+            return True
+        reason = self._overdue(f)
+        if reason:
+            self._contingency(len(self.stack) - 1, reason)
+            return True
+        return False
+
+    def _overdue(self, f: _Frame) -> str:
+        if f.watch is None:
+            return ''
+        u = f.watch.until
+        win = u.get('window')
+        if isinstance(win, (list, tuple)) and len(win) == 2 and win[1] is not None:
+            margin = float(u.get('margin', 0.5))
+            if self.position > float(win[1]) + margin:
+                return (f'passed {float(win[1]) + margin:.2f} m along the route (the end of '
+                        f'the window {float(win[0]):.2f}..{float(win[1]):.2f} m) without '
+                        f'{_event_name(f.watch)}')
+        upper = f.loop.upper
+        if upper is not None and self.t0 is not None:
+            slack = float(u.get('time_slack', 1.5))
+            if self.now - self.t0 > slack * float(upper) + 10.0:
+                return (f'the loop ran past {slack:g} x its upper time {float(upper):.1f} s '
+                        f'without {_event_name(f.watch)}')
+        return ''
+
+    def _contingency(self, k: int, reason: str) -> None:
+        f = self.stack[k]
+        del self.stack[k:]
+        self.log(f'contingency: {reason}')
+        self.events.append({'kind': 'contingency', 'reason': reason, 'position': self.position})
+        body = list(f.loop.contingency) or [Instruction('stop'),
+                                            Instruction('fail', {'reason': reason})]
+        if not any(isinstance(x, Instruction) and x.op == 'fail' for x in body):
+            body.append(Instruction('fail', {'reason': reason}))
+        self.stack.append(_Frame(body, f.loop, contingency=True))
+        self._fail_reason = reason
+
+    # --- events --------------------------------------------------------------------------
+    def _event_seen(self, f: _Frame) -> bool:
+        w = f.watch
+        if w.seen:
+            return True
+        ev = w.until.get('event')
+        if ev == 'position':
+            w.seen = self.position >= float(w.until.get('at', 0.0))
+        elif ev == 'goal':
+            w.seen = self._at_goal(float(w.until.get('distance', 0.0)))
+        return w.seen
+
+    def _watch_reading(self, f: _Frame, value: float, r: Reading) -> None:
+        w, u = f.watch, f.watch.until
+        ev = u.get('event')
+        if ev == 'opening':
+            side = u.get('side', 'left')
+            if abs(wrap(r.head - SIDE_HEAD.get(side, math.pi / 2))) > math.radians(20):
+                return
+            limit = float(u.get('wall_distance', 2.0)) + float(u.get('depth', 0.5))
+            is_open = value > min(limit, self.lim.d_max - 0.05)
+            pos = self._position_at(r.stamp)
+            lo = _window(u)[0]
+            if is_open and not w.open_now:
+                w.open_now = True
+                if lo is None or pos >= lo - float(u.get('margin', 0.5)) - 1.0:
+                    w.count += 1
+                    # the edge lies between the last closed look and this one
+                    closed = w.detail.get('closed')
+                    bracketed = closed is not None and pos - closed < 0.6
+                    edge = 0.5 * (closed + pos) if bracketed else pos - 0.25
+                    w.first_open = (r.stamp, pos)
+                    if w.count >= int(u.get('n', 1)):
+                        w.seen = True
+                        w.detail = {'position': edge, 'stamp': r.stamp, 'head': r.head,
+                                    'bracketed': bracketed, 'look': pos}
+            elif not is_open:
+                w.open_now = False
+                w.detail['closed'] = pos
+        elif ev == 'far_wall':
+            if abs(wrap(r.head)) > math.radians(20):
+                return
+            if value <= float(u.get('distance', 1.0)):
+                # the far wall, not a side wall met at a slant: where the landmark may be
+                v = self.belief.pose_at(r.stamp)
+                d = v[2] + r.head
+                hit = (v[0] + value * math.cos(d), v[1] + value * math.sin(d))
+                if self.map.uncertain and self._group_at(hit) is None:
+                    return
+                w.seen = True
+                w.detail = {'position': self._position_at(r.stamp), 'range': value}
+
+    def _openings_passed(self, u: Dict[str, Any]) -> int:
+        """Count the openings on the side that the route puts behind the robot already."""
+        seg = self.segments[self.segment] if self.segments else {}
+        side = u.get('side', 'left')
+        ops = ((seg.get('landmark') or {}).get('openings')
+               or (seg.get('openings') or {}).get(side) or [])
+        base = self.seg_start[self.segment] if self.seg_start else 0.0
+        n = 0
+        for o in ops:
+            if o.get('side', side) != side or int(o.get('n', 0)) >= int(u.get('n', 1)):
+                continue
+            hi = (o.get('bounds') or [o.get('distance', 0.0)] * 2)[1]
+            if base + float(hi) + 0.5 < self.position:
+                n += 1
+        return n
+
+    def _on_event(self, f: _Frame) -> None:
+        w = f.watch
+        ev = w.until.get('event')
+        self.events.append({'kind': ev, **w.detail, 'position_now': self.position})
+        if ev == 'opening':
+            self._anchor_opening(w)
+        elif ev == 'far_wall' and 'range' in w.detail:
+            self._anchor_wall(float(w.detail['range']))
+
+    def _anchor_opening(self, w: _Watch) -> None:
+        """Landmark seen: move the rest of the route by how far it lies from the plan (2.6.1)."""
+        u = w.until
+        side = u.get('side', 'left')
+        head = SIDE_HEAD.get(side, math.pi / 2)
+        path = self.path
+        lo, hi = _window(u)
+        base = path.start
+        seen_s = (w.detail['position'] - base) / self.path_scale
+        _, off = path.project(self.belief.x, self.belief.y)
+        limit = float(u.get('wall_distance', 2.0)) + float(u.get('depth', 0.5))
+        nominal = self._nominal_open_start(path, off, head, limit, u)
+        if nominal is None:
+            self.log('opening seen where the map has none: route not moved')
+            return
+        delta = seen_s - nominal
+        x0, y0, hd = path.at(nominal)
+        dx, dy = delta * math.cos(hd), delta * math.sin(hd)
+        centre = u.get('centre') or (x0 - off * math.sin(hd), y0 + off * math.cos(hd))
+        group = None
+        for g in self.map.uncertain:
+            if g.contains(centre) or g.contains((x0 + 2.0 * math.cos(hd + head),
+                                                 y0 + 2.0 * math.sin(hd + head))):
+                group = g
+                break
+        self.offset = self.offset + np.array([dx, dy])
+        self.anchored_segment = self.segment
+        if group is not None:
+            sx, sy = group.shift
+            n2 = sx * sx + sy * sy
+            a = (dx * sx + dy * sy) / n2 if n2 else 0.0
+            self.amounts[group.name] = self.amounts.get(group.name, 0.0) + a
+            self.walls = WallSet(self.map, self.amounts)
+        self.events[-1].update({'moved': [dx, dy], 'group': group.name if group else None})
+        if not w.detail.get('bracketed'):
+            self.log('the first look to the side was already open: the edge is a guess')
+        moved = f', {group.name} = {self.amounts[group.name]:+.2f}' if group else ''
+        self.log(f'opening {side} seen {delta:+.2f} m from the plan: route moved '
+                 f'({dx:+.2f}, {dy:+.2f}) m{moved}')
+
+    def _anchor_wall(self, reading: float) -> None:
+        """Move a wall seen ahead where the map has it elsewhere, and what moves with it."""
+        v = self.belief.state
+        direction = v[2] + self.head_counter
+        c, sn = math.cos(direction), math.sin(direction)
+        hit = (v[0] + reading * c, v[1] + reading * sn)
+        group = self._group_at(hit)
+        if group is None:
+            return          # a wall the map is sure of: the belief is what is off
+        # where the beam's line meets the group's walls as placed now (ahead or behind)
+        best = None
+        nominal = WallSet(self.map)
+        for e in range(len(self.walls.a)):
+            a0, b0 = self.walls.a[e], self.walls.b[e]
+            if not (group.contains(nominal.a[e]) or group.contains(nominal.b[e])):
+                continue
+            ex, ey = b0[0] - a0[0], b0[1] - a0[1]
+            den = c * ey - sn * ex
+            if abs(den) < 1e-9:
+                continue
+            t = ((a0[0] - v[0]) * ey - (a0[1] - v[1]) * ex) / den
+            u = ((a0[0] - v[0]) * sn - (a0[1] - v[1]) * c) / den
+            if -0.05 <= u <= 1.05 and (best is None or abs(t - reading) < abs(best - reading)):
+                best = t
+        if best is None:
+            return
+        delta = reading - best
+        dx, dy = delta * c, delta * sn
+        sx, sy = group.shift
+        n2 = sx * sx + sy * sy
+        a = (dx * sx + dy * sy) / n2 if n2 else 0.0
+        self.amounts[group.name] = self.amounts.get(group.name, 0.0) + a
+        self.walls = WallSet(self.map, self.amounts)
+        self.offset = self.offset + np.array([a * sx, a * sy])
+        self.anchored_segment = self.segment
+        self.log(f'wall ahead {delta:+.2f} m from the plan: {group.name} = '
+                 f'{self.amounts[group.name]:+.2f}')
+
+    def _group_at(self, hit: Tuple[float, float]):
+        """The uncertain group whose walls may lie at ``hit`` (None: none may)."""
+        for g in self.map.uncertain:
+            lo, hi = g.range
+            if any(g.contains((hit[0] - a * g.shift[0], hit[1] - a * g.shift[1]))
+                   for a in np.linspace(lo, hi, 21)):
+                return g
+        return None
+
+    def _nominal_open_start(self, path: Polyline, off: float, head: float, limit: float,
+                            u: Dict[str, Any]) -> Optional[float]:
+        """Where, on the map, a look to the side from this offset first reads open."""
+        lo, hi = _window(u)
+        base = path.start
+        a = (lo - base if lo is not None else 0.0) - 2.0
+        b = (hi - base if hi is not None else path.length) + 2.0
+        target = u.get('distance')
+        runs, start = [], None
+        for s in np.arange(max(a, 0.0), b, 0.02):
+            x, y, hd = path.at(s)
+            x, y = x - off * math.sin(hd), y + off * math.cos(hd)
+            r = self.walls.fan(x, y, hd + head, self.lim.half_angle, self.lim.d_max,
+                               self.lim.rays) if not self.amounts else \
+                WallSet(self.map).fan(x, y, hd + head, self.lim.half_angle, self.lim.d_max,
+                                      self.lim.rays)
+            is_open = r > min(limit, self.lim.d_max - 0.05)
+            if is_open and start is None:
+                start = s
+            elif not is_open and start is not None:
+                runs.append((start, s))
+                start = None
+        if start is not None:
+            runs.append((start, b))
+        if not runs:
+            return None
+        ref = (float(target) - base) if target is not None else 0.5 * (a + b)
+        best = min(runs, key=lambda rn: 0.0 if rn[0] <= ref <= rn[1] else
+                   min(abs(ref - rn[0]), abs(ref - rn[1])))
+        return best[0]
+
+    # --- instructions --------------------------------------------------------------------
+    def _start(self, ins: Instruction) -> None:
+        a, op, lim = ins.args, ins.op, self.lim
+        if op == 'set_speed':
+            self.speed = min(abs(float(a['speed'])), lim.speeds[-1])
+            if self.drive_on:
+                self.robot.command(drive=self.speed)
+        elif op == 'set_drive':
+            self.drive_on = bool(a['on'])
+            self.robot.command(drive=self.speed if self.drive_on else 0.0)
+        elif op == 'stop':
+            was = self.speed if self.drive_on else 0.0
+            self.drive_on = False
+            self.robot.command(drive=0.0)
+            coast = was / max(lim.coast_deceleration, 1e-3) * 1.3 + 0.1
+            self.block = {'kind': 'wait', 'until': self.now + coast}
+        elif op == 'set_head':
+            self._head(_angle(a['angle']))
+        elif op == 'set_head_speed':
+            pass                # the head always turns at its full rate here (18 deg/s)
+        elif op == 'set_steering':
+            self._steer(_angle(a['angle']))
+        elif op == 'home_steering':
+            self.drive_on = False
+            self.robot.command(drive=0.0)
+            self._steer(math.pi / 2, homing=True)
+            self.block = {'kind': 'homing', 'phase': 0, 'since': self.now}
+        elif op == 'measure_distance':
+            if 'head' in a:
+                self._head(_angle(a['head']))
+            self.block = {'kind': 'measure', 'phase': 0, 'since': self.now}
+        elif op == 'steering_correction':
+            self._correct(a.get('lookahead'))
+        elif op == 'wait':
+            if 'seconds' in a:
+                self.block = {'kind': 'wait', 'until': self.now + float(a['seconds'])}
+            elif 'position' in a:
+                # a loop's body carries its first iteration's positions: iteration k is
+                # k x every further along the route (robot_domain.md)
+                f = self.stack[-1] if self.stack else None
+                shift = f.iterations * f.loop.every if f and f.loop is not None and \
+                    f.loop.every and not f.contingency else 0.0
+                self.block = {'kind': 'position', 'at': float(a['position']) + shift,
+                              'since': self.now}
+            else:
+                self.block = {'kind': 'travel', 'until': self.encoder + float(a['distance']),
+                              'since': self.now, 'course': bool(a.get('course'))}
+        elif op == 'follow':
+            self._follow(int(a['segment']))
+        elif op == 'stop_near_wall':
+            self._head(_angle(a.get('head', 0.0)))
+            self.block = {'kind': 'stop_near_wall', 'phase': 0, 'since': self.now,
+                          'distance': float(a['distance']), 'max': a.get('max')}
+        elif op == 'turn':
+            if 'speed' in a:
+                self.speed = min(abs(float(a['speed'])), lim.speeds[-1])
+            self.block = {'kind': 'turn', 'phase': 0, 'since': self.now,
+                          'until': (self.encoder or 0.0) + max(float(a.get('after', 0.0)), 0.0),
+                          'yaw': a.get('yaw'), 'angle': a.get('angle')}
+        elif op == 'goal':
+            self.block = {'kind': 'goal', 'since': self.now,
+                          'tolerance': float(a.get('tolerance', 0.05))}
+        elif op == 'scan':
+            lo, hi = _angle(a['from']), _angle(a['to'])
+            step = abs(float(a.get('step', math.radians(30)))) or math.radians(30)
+            n = max(int(math.floor(abs(hi - lo) / step + 1e-9)) + 1, 1)
+            angles = [lo + math.copysign(step, hi - lo) * k for k in range(n)]
+            self.block = {'kind': 'scan', 'angles': angles, 'k': 0, 'phase': 0,
+                          'since': self.now, 'readings': []}
+        elif op == 'fail':
+            self._finish('plan_failed', str(a['reason']))
+
+    def _blocked_done(self) -> bool:
+        b, now = self.block, self.now
+        kind = b['kind']
+        if self.outcome is not None:
+            return True
+        if kind == 'wait':
+            return now >= b['until'] - 1e-9
+        if kind == 'travel':
+            if self.encoder >= b['until'] - 1e-9:
+                return True
+            if b.get('course') and self.segments and \
+                    self.segment == len(self.segments) - 1 and self._at_goal(0.05):
+                return True                 # a course onto the goal ends at the goal
+            if not self.drive_on or self.speed <= 0:
+                return True
+            expected = (b['until'] - self.encoder) / max(self.speed, 1e-3)
+            if now - b['since'] > 3.0 * expected + 20.0:
+                self._finish('plan_failed', 'the drive is on but the encoder does not count')
+                return True
+            return False
+        if kind == 'position':
+            return self.position >= b['at'] - 0.02 or not self.drive_on or self.speed <= 0
+        if kind in ('measure', 'stop_near_wall', 'scan'):
+            return self._measure_step(b)
+        if kind == 'homing':
+            if b['phase'] == 0:
+                if self.steer_counter >= self.lim.steer_limit - 1e-3:
+                    b['phase'] = 1
+                    self.belief.homed()
+                    self._steer(0.0)
+                elif now - b['since'] > 5.0:
+                    return True
+                return False
+            return abs(self.steer_counter) < 1e-3 or now - b['since'] > 8.0
+        if kind == 'turn':
+            if b['phase'] == 0:
+                if self.encoder < b['until'] - 1e-9 and self.drive_on:
+                    return False
+                b['phase'] = 1
+                start_yaw = self.belief.yaw
+                if self.segment + 1 < len(self.segments):
+                    self._follow(self.segment + 1)
+                if b['yaw'] is not None:
+                    b['target'] = float(b['yaw'])
+                elif b['angle'] is not None:
+                    b['target'] = wrap(start_yaw + float(b['angle']))
+                else:
+                    b['target'] = (self.segments[self.segment].get('exit') or {}).get(
+                        'yaw', start_yaw)
+                b['limit'] = self.position + 3.0 + float(
+                    self.segments[self.segment].get('max_length', 3.0))
+                self._correct()
+                return False
+            if abs(wrap(self.belief.yaw - float(b['target']))) < math.radians(15):
+                return True
+            if self.position > b['limit'] or not self.drive_on:
+                self._finish('plan_failed', 'the turn did not reach its heading '
+                             f'{math.degrees(float(b["target"])):.0f} deg')
+                return True
+            return False
+        if kind == 'goal':
+            if self._at_goal(b['tolerance']):
+                self.drive_on = False
+                self.robot.command(drive=0.0)
+                b['kind'] = 'wait'
+                b['until'] = now + self.speed / max(self.lim.coast_deceleration, 1e-3) * 1.3
+                return False
+            if self.position > self.route_length + 2.0 or not self.drive_on:
+                self._finish('plan_failed', 'the goal was not reached: '
+                             f'{self.position:.2f} m along a route of '
+                             f'{self.route_length:.2f} m')
+                return True
+            return False
+        return True
+
+    def _measure_step(self, b: Dict[str, Any]) -> bool:
+        kind, now = b['kind'], self.now
+        if kind == 'scan' and b['phase'] == 0:
+            self._head(b['angles'][b['k']])
+            b['phase'] = 1
+        if b['phase'] in (0, 1) and kind != 'scan' or (kind == 'scan' and b['phase'] == 1):
+            if abs(self.head_counter - self.head_target) < math.radians(0.5) \
+                    or now - b['since'] > 25.0:
+                self.robot.ping()
+                b['phase'] = 2
+                b['pinged'] = now
+                b['reading'] = None
+            return False
+        if b.get('reading') is None:
+            if now - b['pinged'] > 1.0:     # a reading lost on the way: ask again
+                b['phase'] = 1
+            return False
+        value = b['reading']
+        if kind == 'measure':
+            return True
+        if kind == 'scan':
+            b['readings'].append(value)
+            b['k'] += 1
+            if b['k'] >= len(b['angles']):
+                return True
+            b['phase'] = 0
+            return False
+        # stop_near_wall: keep looking until the wall is within the distance
+        if value <= b['distance']:
+            self.drive_on = False
+            self.robot.command(drive=0.0)
+            self.events.append({'kind': 'wall_near', 'range': value,
+                                'position': self.position})
+            self._anchor_wall(value)
+            return True
+        mx = b.get('max')
+        if mx is not None and self.position > float(mx):
+            self._finish('plan_failed', f'no wall within {b["distance"]:.2f} m by '
+                         f'{float(mx):.2f} m along the route')
+            return True
+        self.robot.ping()
+        b['pinged'] = now
+        b['reading'] = None
+        return False
+
+    # --- motion helpers ------------------------------------------------------------------
+    def _head(self, angle: float) -> None:
+        self.head_target = angle
+        self.robot.command(head=angle)
+
+    def _steer(self, angle: float, homing: bool = False) -> None:
+        lim = self.lim
+        if not homing:
+            angle = float(np.clip(angle, -lim.steer_limit, lim.steer_limit))
+            angle = round(angle / lim.steer_step) * lim.steer_step
+        if abs(angle - self.steer_cmd) < 1e-9 and not homing:
+            return
+        pulses = int(round(abs(min(angle, lim.steer_limit) - self.steer_cmd) / lim.steer_step))
+        self.belief.steering_commanded(pulses)
+        self.steer_cmd = min(angle, lim.steer_limit)
+        self.robot.command(steering=angle)
+
+    def _correct(self, lookahead: Optional[float] = None) -> None:
+        """Make-steering-correction: steer for the active path's look-ahead point (2.6.1)."""
+        if self.path is None:
+            return
+        self._corrected_at = self.encoder or 0.0
+        seg = self.segments[self.segment] if self.segments else {}
+        fast = self.lim.speeds[-1]
+        if lookahead:
+            ld = float(lookahead)
+        elif seg.get('feedback') == 'follow_wall':
+            ld = 0.6 + 1.4 * self.speed / fast
+        else:
+            ld = 0.5
+        target = self.path_s + ld
+        if self.segment == len(self.segments) - 1:
+            target = min(target, self.path.length)      # aim at the goal, not past it
+        x, y, _ = self.path.at(target)
+        alpha = pure_pursuit(self.belief.x, self.belief.y, self.belief.yaw, (x, y),
+                             self.lim.wheelbase, self.lim.steer_limit)
+        want = alpha - self.belief.beta
+        # every pulse may be lost: leave a wheel within a step of what is wanted alone
+        if abs(want - self.steer_cmd) < 1.5 * self.lim.steer_step and abs(alpha) < 0.2:
+            return
+        self._steer(want)
+
+    def _entry(self, k: int) -> Tuple[float, float, float]:
+        if not self.segments:
+            return (0.0, 0.0, 0.0)
+        e = self.segments[k].get('entry') or {}
+        return (float(e.get('x', 0.0)), float(e.get('y', 0.0)), float(e.get('yaw', 0.0)))
+
+    def _follow(self, k: int) -> None:
+        """Make segment ``k``'s path the one corrections steer to (moved by landmarks seen)."""
+        if not self.segments:
+            return
+        k = max(0, min(int(k), len(self.segments) - 1))
+        seg = self.segments[k]
+        pts = self._course(k)
+        lm = seg.get('landmark') or {}
+        plain = Polyline(np.array(pts, dtype=float))
+        if lm.get('kind') in ('opening', 'far_wall'):
+            # the segment ends on an uncertain landmark: keep going straight past its end
+            extra = float(seg.get('max_length', seg.get('length', 0.0))) - \
+                float(seg.get('length', 0.0)) + 3.0
+            (x0, y0), (x1, y1) = pts[-2], pts[-1]
+            d = math.hypot(x1 - x0, y1 - y0) or 1.0
+            pts = pts + [(x1 + extra * (x1 - x0) / d, y1 + extra * (y1 - y0) / d)]
+        self.segment = k
+        self.path = Polyline(np.array(pts, dtype=float), self.seg_start[k])
+        # positions are the route's: a course shorter or longer than the route's stretch
+        # (a fillet instead of the planner's corners) is scaled to the segment's length
+        length = float(seg.get('length', plain.length) or plain.length)
+        self.path_scale = float(np.clip(length / plain.length, 0.5, 2.0)) \
+            if plain.length > 0.05 else 1.0
+        s, _ = self.path.project(self.belief.x, self.belief.y)
+        self.path_s = s
+        self.position = self.path.start + s * self.path_scale
+
+    def _line(self, j: int) -> Optional[List[Tuple[float, float]]]:
+        """Segment ``j``'s wall-following course, moved if it lies past the anchor."""
+        if not 0 <= j < len(self.segments):
+            return None
+        seg = self.segments[j]
+        pts = _wall_path(seg)
+        if pts and seg.get('type') == '1F':
+            # a narrow 1F corridor (two walls): keep to its middle, clear of both walls
+            (x0, y0), (x1, y1) = pts
+            hd = math.atan2(y1 - y0, x1 - x0)
+            side = 1.0 if seg.get('side', 'right') == 'right' else -1.0
+            mx, my = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+            walls = WallSet(self.map)
+            toward = walls.width_across(mx, my, hd - side * math.pi / 2, 2 * self.lim.d_max)
+            away = walls.width_across(mx, my, hd + side * math.pi / 2, 2 * self.lim.d_max)
+            if math.isfinite(toward) and math.isfinite(away) and toward + away < 2.5:
+                shift = 0.5 * (toward + away) - toward      # + moves away from the wall
+                nx, ny = -math.sin(hd) * side, math.cos(hd) * side
+                pts = [(p[0] + shift * nx, p[1] + shift * ny) for p in pts]
+        if pts and j > self.anchored_segment >= 0:
+            pts = [(p[0] + self.offset[0], p[1] + self.offset[1]) for p in pts]
+        return pts
+
+    def _course(self, k: int) -> List[Tuple[float, float]]:
+        """Return the path to steer along in segment ``k`` (2.6.1's activities).
+
+        A wall-following segment: its wall offset by the distance held. A landmark segment
+        between two of them: the fillet joining their courses (a straight join when they are
+        parallel), so the turn is made where the landmark was seen. Otherwise the route's
+        path. Parts past the last landmark seen are moved with it.
+        """
+        seg = self.segments[k]
+        own = self._line(k)
+        if own:
+            return own
+        prev, nxt = self._line(k - 1), self._line(k + 1)
+        if prev and nxt:
+            fillet = _fillet(prev, nxt, self.turn_radius)
+            if fillet:
+                return fillet
+        pts = [tuple(p) for p in (seg.get('path') or [])]
+        if len(pts) < 2:
+            e, x = seg.get('entry') or {}, seg.get('exit') or {}
+            pts = [(e.get('x', 0.0), e.get('y', 0.0)), (x.get('x', 0.0), x.get('y', 0.0))]
+        if k > self.anchored_segment >= 0:
+            pts = [(p[0] + self.offset[0], p[1] + self.offset[1]) for p in pts]
+        return pts
+
+    def _update_position(self) -> None:
+        if self.path is None:
+            return
+        s, _ = self.path.project(self.belief.x, self.belief.y, self.path_s - 0.5,
+                                 self.path_s + 2.0)
+        self.path_s = s
+        self.position = self.path.start + s * self.path_scale
+
+    def _position_at(self, stamp: float) -> float:
+        v = self.belief.pose_at(stamp)
+        if self.path is None:
+            return self.position
+        s, _ = self.path.project(v[0], v[1], self.path_s - 1.0, self.path_s + 1.0)
+        return self.path.start + s * self.path_scale
+
+    def goal_point(self) -> Tuple[float, float]:
+        """Return the goal as the plan has it, moved by the landmarks seen."""
+        g = self.program.route.get('goal')
+        if isinstance(g, dict):
+            g = (g.get('x', 0.0), g.get('y', 0.0))
+        if g is None and self.segments:
+            x = self.segments[-1].get('exit') or {}
+            g = (x.get('x', 0.0), x.get('y', 0.0))
+        g = (float(g[0]), float(g[1]))
+        if self.anchored_segment >= 0 and self.anchored_segment < len(self.segments) - 1:
+            g = (g[0] + self.offset[0], g[1] + self.offset[1])
+        return g
+
+    def _at_goal(self, distance: float) -> bool:
+        """Within ``distance`` (plus the coast) of the goal, or the goal fell behind nearby."""
+        gx, gy = self.goal_point()
+        coast = (self.speed ** 2) / (2 * max(self.lim.coast_deceleration, 1e-3))
+        d = math.hypot(self.belief.x - gx, self.belief.y - gy)
+        if d <= max(distance, 0.0) + coast:
+            return True
+        behind = abs(wrap(math.atan2(gy - self.belief.y, gx - self.belief.x)
+                          - self.belief.yaw)) > math.pi / 2
+        # closest approach passed: the goal fell behind, or the distance grows again
+        closest = self._goal_closest
+        self._goal_closest = min(closest, d)
+        return d < self.goal_tolerance and (behind or d > closest + 0.02)
+
+    def _finish(self, outcome: str, reason: str) -> None:
+        if self.outcome is not None:
+            return
+        self.drive_on = False
+        self.robot.command(drive=0.0)
+        t = (self.now - self.t0) if (self.now is not None and self.t0 is not None) else 0.0
+        dist = (self.encoder - self.encoder0) if self.encoder is not None else 0.0
+        self.outcome = Outcome(outcome, reason, t, dist,
+                               (self.belief.x, self.belief.y, self.belief.yaw), self.executed)
+        self.log(f'{outcome}: {reason}')
+
+    # --- status ----------------------------------------------------------------------------
+    def status(self) -> Dict[str, Any]:
+        """Return the bumpers/status/1 fields."""
+        ins = self.current
+        t = (self.now - self.t0) if (self.now is not None and self.t0 is not None) else 0.0
+        fin = self.program.finish or {}
+        eta = {k: (None if fin.get(k) is None else max(float(fin[k]) - t, 0.0))
+               for k in ('lower', 'safe', 'upper')}
+        return {
+            'phase': 'done' if self.outcome else ('running' if self.now is not None
+                                                  else 'waiting'),
+            'instruction': {'index': self.executed,
+                            'text': instruction_text(ins) if ins else ''},
+            'segment': self.segment,
+            'belief': {'x': self.belief.x, 'y': self.belief.y, 'yaw': self.belief.yaw},
+            'position': self.position,
+            'progress': min(max(self.position / self.route_length, 0.0), 1.0)
+            if self.route_length > 0 else 0.0,
+            'eta': eta, 'time': t,
+        }
+
+
+def _wall_path(seg: Dict[str, Any]) -> Optional[List[Tuple[float, float]]]:
+    """Return a wall-following course: the wall offset by the distance held (2.6.1)."""
+    wall = seg.get('wall') if isinstance(seg.get('wall'), dict) else {}
+    geom = wall.get('geometry')
+    d = seg.get('wall_distance', wall.get('distance'))
+    side = seg.get('side', wall.get('side'))
+    e, x = seg.get('entry') or {}, seg.get('exit') or {}
+    if seg.get('feedback') != 'follow_wall' or not geom or len(geom) != 2 or d is None or \
+            side not in ('left', 'right') or 'x' not in e or 'x' not in x:
+        return None
+    a, b = np.asarray(geom[0], float), np.asarray(geom[1], float)
+    length = float(np.hypot(*(b - a)))
+    if length < 1e-6:
+        return None
+    u = (b - a) / length
+    p0, p1 = np.array([e['x'], e['y']], float), np.array([x['x'], x['y']], float)
+    if float(np.dot(p1 - p0, u)) < 0:
+        a, u = b, -u
+    n = np.array([-u[1], u[0]])                 # left of the direction of travel
+    base = a + n * float(d) * (1.0 if side == 'right' else -1.0)
+    t0, t1 = float(np.dot(p0 - base, u)), float(np.dot(p1 - base, u))
+    if t1 - t0 < 0.1:
+        return None
+    return [tuple(base + u * t0), tuple(base + u * t1)]
+
+
+def _fillet(a: List[Tuple[float, float]], b: List[Tuple[float, float]],
+            radius: float) -> Optional[List[Tuple[float, float]]]:
+    """Join the end of course ``a`` to course ``b``: a rounded corner, or a straight join."""
+    a0, a1 = np.asarray(a[0], float), np.asarray(a[-1], float)
+    b0, b1 = np.asarray(b[0], float), np.asarray(b[-1], float)
+    ua, ub = a1 - a0, b1 - b0
+    la, lb = float(np.hypot(*ua)), float(np.hypot(*ub))
+    if la < 1e-6 or lb < 1e-6:
+        return None
+    ua, ub = ua / la, ub / lb
+    cross = ua[0] * ub[1] - ua[1] * ub[0]
+    if abs(cross) < math.sin(math.radians(20)):
+        return [tuple(a1), tuple(b0)]
+    # corner: where the two courses' lines meet
+    w = b0 - a0
+    t = float((w[0] * ub[1] - w[1] * ub[0]) / cross)
+    c = a0 + ua * t
+    p0, p1 = c - ua * radius, c + ub * radius
+    out = [tuple(a1)] if float(np.dot(p0 - a1, ua)) > 0.05 else []
+    for k in range(9):                  # a quadratic Bezier: close to a circular arc
+        f = k / 8.0
+        q = (1 - f) ** 2 * p0 + 2 * f * (1 - f) * c + f ** 2 * p1
+        out.append(tuple(q))
+    out.append(tuple(b0) if float(np.dot(b0 - p1, ub)) > 0.05 else tuple(p1 + ub * 0.5))
+    return out
+
+
+def _wall_id(seg: Dict[str, Any]) -> Optional[str]:
+    w = seg.get('wall')
+    return w.get('id') if isinstance(w, dict) else (w if isinstance(w, str) else None)
+
+
+def _angle(v) -> float:
+    if isinstance(v, str):
+        return {'left': math.pi / 2, 'right': -math.pi / 2, 'straight': 0.0}[v]
+    return float(v)
+
+
+def _window(u: Dict[str, Any]) -> Tuple[Optional[float], Optional[float]]:
+    w = u.get('window')
+    if isinstance(w, (list, tuple)) and len(w) == 2:
+        return (None if w[0] is None else float(w[0]), None if w[1] is None else float(w[1]))
+    return None, None
+
+
+def _event_name(w: _Watch) -> str:
+    u = w.until
+    if u.get('event') == 'opening':
+        return f'opening {u.get("n", 1)} on the {u.get("side", "left")}'
+    return str(u.get('event'))

@@ -1,0 +1,69 @@
+# Figure 1.10 (seed 1.2.4; Figures 1.9, 1.13, 1.14): follow the wall, spot the n-th corridor
+# on the other side, turn into it. The three plans of the figure are the three statements:
+#   plan-follow-right-wall  (loop every-4-feet look-right measure-distance steering-correction)
+#       -> follow-wall: a wall check each time the drift may have reached a quarter of the
+#          region's width (Figure 2.16 bound at the speed driven), head abeam as Figure 1.14;
+#   plan-spot-corridor      (loop every-12-feet look-left (if (at corridor) stop))
+#       -> spot-corridor: a look to the other side every corridor width (less a margin, so
+#          no corridor is missed; rounded down to a whole number of wall-check spacings at
+#          FAST), from where the first can start, until the n-th is seen,
+#          expected within its bounds; past them the contingency stops the robot;
+#   plan-turn-left          (precondition (at corridor)) (steer left) (drive on)
+#       -> turn: after spot-corridor; (precondition (not (at corridor))) of the first plan is
+#          IF-SCHEDULED spot-corridor MAKE-FINISHED follow-wall.
+# Sides come from the route: the mirrored hallway follows the left wall and turns right.
+index: traverse-1f-to-3f-region
+name: follow-wall-to-nth-opening
+parameters: [region, side, wall, wall_abeam, look_angle, landmark_kind, landmark_side,
+             landmark_n, expected, opening_window, look_wall_distance, opening_depth, gaps,
+             turn_angle, turn_yaw, look_spacing, ping_time, robot, drift_budget, dl]
+monitors:
+  dist_to_wall: SONAR(wall_abeam)
+  corridors_seen: OPENINGS(landmark_side, look_wall_distance, opening_depth, opening_window)
+declarations:
+  drift_allowed: region['width'] / 4.0
+  check_every: min(drift_allowed, drift_budget) / robot['drift']['fast']
+  # a look every corridor width (less the margin), as a whole number of wall-check spacings
+  # at FAST: the head's swing pattern then repeats and the scheduler can condense it
+  look_every: >-
+    max(1, floor(look_spacing / check_every)) * check_every
+    if check_every <= look_spacing else look_spacing
+  hold_dist: region['wall_distance']
+  first_from: opening_window[0] if landmark_n == 1 else expected[0]['window'][0]
+  turn_after: expected[-1]['width'] / 2.0
+constraints:
+  - {true: landmark_kind == 'opening'}
+  - {state_requirement: follow-wall-s1, test: STATE('sensor') == wall_abeam}
+  - {state_requirement: spot-corridor-s1, test: STATE('sensor') == look_angle}
+  - {state_requirement: spot-corridor, test: STATE('position') >= first_from}
+  - {if_scheduled: spot-corridor, then: {make_finished: [follow-wall]}}
+  - {follows: [turn, spot-corridor]}
+  - {deadline: turn, at: dl}
+resources:
+  - [position, '*varied*', overall]
+  - [sensor, wall_abeam, discontinuous]
+  - [sensor, look_angle, discontinuous]
+  - [drive, "'on'", discontinuous]
+schema:
+  - repeat: follow-wall
+    parts:
+      - when: {change: [lateral_drift, drift_allowed]}
+      - step: follow-wall-s1
+        action: make_steering_correction(measure_distance(EVALUATE(dist_to_wall)))
+        duration: ping_time
+        do: {op: wall-check, side: side, angle: wall_abeam, distance: hold_dist, wall: wall,
+             gaps: gaps}
+  - repeat: spot-corridor
+    parts:
+      - when: {change: [position, look_every]}
+      - step: spot-corridor-s1
+        action: look(landmark_side)
+        duration: ping_time
+        do: {op: look, side: landmark_side, angle: look_angle, purpose: "'opening'"}
+      - while: corridors_seen < landmark_n
+      - contingency:
+          step: corridor-missed
+          do: {op: fail, reason: "'corridor not seen within its bounds'"}
+  - step: turn
+    action: steer(landmark_side)
+    do: {op: turn, angle: turn_angle, yaw: turn_yaw, after: turn_after}

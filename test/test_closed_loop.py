@@ -1,0 +1,72 @@
+"""Closed loop on the pure-Python simulator: the interpreter drives the robot to its goal.
+
+Real routes (the route planner's Python API), the test fixture's itinerary, the compiler and
+the executor; the simulator's truth is only read here, to check where the robot ended.
+"""
+
+from dataclasses import replace
+import math
+
+from interpret_fixtures import itinerary, plan_route
+import pytest
+
+from bumpers_ros.interpret import compile_schedule, Executor, RobotLimits
+from bumpers_ros.interpret.robot import run_simulation, SimulationRobot
+from bumpers_ros.sim.model import robot_model
+from bumpers_ros.sim.simulation import Simulation
+from bumpers_ros.world.robot import load_robot
+
+pytestmark = pytest.mark.slow
+MODEL = robot_model(load_robot('config/robot.yaml'))
+
+
+def drive(map_file, goal, seed, amounts=None, world=None):
+    """Plan, compile, run; return (run, the executor, the simulation's true world)."""
+    m, route = plan_route(map_file, goal)
+    prog = compile_schedule(itinerary(route, m), route)
+    with Simulation(world or m, MODEL, seed=seed, amounts=amounts or {}) as sim:
+        ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(MODEL))
+        run = run_simulation(sim, ex, timeout=900)
+        return run, ex, sim.world
+
+
+@pytest.mark.parametrize('seed, amount', [(3, -1.5), (3, 1.5), (10, None)])
+def test_second_left_turns_into_the_second_corridor_and_stops_at_the_lab(seed, amount):
+    run, ex, world = drive('maps/second_left.yaml', 'lab', seed,
+                           {'second_corridor': amount} if amount is not None else None)
+    lab = world.places['lab']
+    x, y, _ = run.final_truth
+    assert run.outcome.outcome == 'arrived', run.outcome
+    assert run.collisions == 0
+    assert math.hypot(x - lab.x, y - lab.y) <= 0.5, (run.final_truth, lab)
+    # it turned where the corridor really is: the opening was seen and the route moved
+    ev = [e for e in ex.events if e['kind'] == 'opening']
+    assert ev and ev[0]['group'] == 'second_corridor'
+    if amount is not None:
+        assert ex.amounts['second_corridor'] == pytest.approx(amount, abs=0.6)
+
+
+def test_hall_132_stops_before_the_far_wall_at_the_stopping_distance():
+    run, ex, world = drive('maps/hall_132.yaml', 'end', 3)
+    far = [w for w in world.walls if w.id == 'far_wall'][0].points[0][0]
+    x = run.final_truth[0]
+    assert run.outcome.outcome == 'arrived' and run.collisions == 0, run.outcome
+    assert 0.6 <= far - x <= 1.4, (far, x)         # the stop-near-wall distance is 1.0 m
+    assert any(e['kind'] == 'wall_near' for e in ex.events)
+
+
+def test_a_corridor_beyond_the_maps_bounds_ends_in_plan_failed_stopped_without_collision():
+    from bumpers_ros.world.map import load_map
+    nominal = load_map('maps/second_left.yaml')
+    # the true world: the second corridor 4 m further than the map's upper bound allows
+    g = nominal.group('second_corridor')
+    moved = nominal.with_amounts({'second_corridor': g.range[1]})
+    world = replace(moved, walls=tuple(
+        replace(w, points=tuple((p[0] + 2.5 if 21.0 < p[0] < 28.5 and p[1] >= 3.0 else p[0],
+                                 p[1]) for p in w.points)) for w in moved.walls),
+        uncertain=(), amounts={})
+    run, ex, _ = drive('maps/second_left.yaml', 'lab', 3, world=world)
+    assert run.outcome.outcome == 'plan_failed', run.outcome
+    assert 'without opening 2 on the left' in run.outcome.reason
+    assert run.collisions == 0
+    assert ex.robot.sim.drive.speed == 0.0 and not ex.drive_on

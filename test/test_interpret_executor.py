@@ -1,0 +1,143 @@
+"""The executor's parts on synthetic data: sonar cone predictions, the belief, loop events."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bumpers_ros.interpret import Executor, Reading
+from bumpers_ros.interpret.belief import Belief, BeliefSettings, no_echo
+from bumpers_ros.interpret.geometry import Polyline, WallSet
+from bumpers_ros.interpret.program import Instruction, Loop, Program
+from bumpers_ros.world.map import parse_map
+
+HALL = parse_map({'name': 'hall', 'robot_start': [1.0, 1.0, 0.0],
+                  'walls': [{'id': 'south', 'points': [[0, 0], [40, 0]]},
+                            {'id': 'north', 'points': [[0, 3], [40, 3]]}]})
+PHI = math.radians(10)
+
+
+def test_the_cone_reads_its_nearest_ray_not_its_axis():
+    walls = WallSet(HALL)
+    # 45 degrees forward of the wall, 1 m off it: the nearest ray is 35 degrees off the normal
+    r = walls.fan(5.0, 1.0, -math.pi / 4, PHI, 2.591)
+    assert r == pytest.approx(1.0 / math.cos(math.radians(35)), abs=1e-3)
+    assert walls.fan(5.0, 1.0, -math.pi / 2, PHI, 2.591) == pytest.approx(1.0)
+    assert math.isinf(walls.fan(5.0, 1.0, 0.0, PHI, 2.591))          # nothing ahead in range
+    assert walls.hit_wall(5.0, 1.0, math.pi / 2, PHI, 2.591) == 'north'
+    assert no_echo(math.inf, 2.591) and no_echo(2.591, 2.591) and not no_echo(2.0, 2.591)
+
+
+def test_polyline_projection_and_look_ahead():
+    p = Polyline(np.array([[0, 0], [10, 0], [10, 5]]))
+    assert p.project(4.0, 0.5) == pytest.approx((4.0, 0.5))
+    assert p.project(11.0, 3.0)[0] == pytest.approx(13.0)
+    assert p.at(12.0)[:2] == pytest.approx((10.0, 2.0))
+    assert p.project(10.0, 8.0)[0] == pytest.approx(18.0)     # the end extends straight
+
+
+def _drive(belief: Belief, readings: bool, beta_true: float, metres: float = 6.0):
+    """Roll straight on the counters (steering counter 0, the wheel off by beta_true)."""
+    rng = np.random.default_rng(1)
+    walls = WallSet(HALL)
+    x, y, yaw, L, t = 1.0, 1.0, 0.0, 0.25, 0.0
+    for k in range(int(metres / 0.01)):
+        ds = 0.01
+        yaw += ds * math.sin(beta_true) / L
+        x, y = x + ds * math.cos(yaw), y + ds * math.sin(yaw)
+        t += 0.033
+        belief.predict(ds, 0.0, t)
+        if readings and k % 10 == 0:
+            r = walls.fan(x, y, yaw - math.pi / 4, PHI, 2.591) + 0.005 * rng.standard_normal()
+            belief.update(walls, r, -math.pi / 4, t)
+    return x, y, yaw
+
+
+def test_the_belief_learns_a_wheel_out_of_step_from_the_45_degree_wall_readings():
+    beta = math.radians(1.8)                  # one lost pulse: the counter reads 0
+    b = Belief.at(BeliefSettings(), 1.0, 1.0, 0.0)
+    x, y, yaw = _drive(b, True, beta, metres=2.0)
+    assert abs(b.y - y) < 0.05 and abs(b.yaw - yaw) < math.radians(2)
+    assert math.radians(0.5) < b.beta < math.radians(2.5)     # learning the offset
+    dead = Belief.at(BeliefSettings(), 1.0, 1.0, 0.0)
+    x, y, yaw = _drive(dead, False, beta, metres=2.0)
+    assert abs(dead.y - y) > 0.2               # the counters alone do not see it
+
+
+class FakeRobot:
+    def __init__(self):
+        self.commands, self.pings = [], 0
+
+    def command(self, drive=None, steering=None, head=None, head_speed=0.0):
+        self.commands.append((drive, steering, head))
+
+    def ping(self):
+        self.pings += 1
+
+
+ROUTE = {'segments': [{'index': 0, 'feedback': 'follow_wall', 'type': '2F', 'side': 'right',
+                       'wall_distance': 1.0, 'start': 0.0, 'length': 10.0,
+                       'max_length': 12.0,
+                       'wall': {'id': 'south', 'geometry': [[0, 0], [40, 0]]},
+                       'entry': {'x': 1.0, 'y': 1.0, 'yaw': 0.0},
+                       'exit': {'x': 11.0, 'y': 1.0, 'yaw': 0.0},
+                       'landmark': {'kind': 'opening', 'side': 'left', 'n': 1}}],
+         'start_pose': (1.0, 1.0, 0.0), 'goal': (11.0, 5.0), 'length': 12.0}
+
+
+def _program(until, window_contingency=True):
+    body = [Instruction('measure_distance', {'head': math.pi / 2}),
+            Instruction('steering_correction')]
+    loop = Loop(body, until, (0, 200), [Instruction('stop')] if window_contingency else [],
+                every=0.1)
+    return Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}), loop], ROUTE)
+
+
+def _run(ex: Executor, robot: FakeRobot, read, seconds: float = 60.0):
+    """Advance the executor on made-up counters: 0.3 m/s straight, a reading per ping."""
+    enc, t, pinged = 0.0, 0.0, 0
+    ex.on_counters(t, enc, 0.0, 0.0)
+    while t < seconds and ex.tick() is None:
+        t += 0.05
+        enc += 0.3 * 0.05 if ex.drive_on else 0.0
+        ex.on_counters(t, enc, 0.0, ex.head_target)
+        if robot.pings > pinged:
+            pinged = robot.pings
+            ex.on_reading(Reading(t, read(ex.belief.x), ex.head_target, 2.591))
+    return ex.tick()
+
+
+def test_a_loop_ends_on_its_opening_and_the_route_moves_with_it():
+    robot = FakeRobot()
+    until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [4.0, 8.0],
+             'wall_distance': 2.0, 'depth': 0.5}
+    prog = _program(until)
+    prog.body.append(Instruction('fail', {'reason': 'stop here'}))
+    ex = Executor(prog, HALL, robot)
+    # the readings say the left wall has a gap from x = 7 on (the map has none)
+    out = _run(ex, robot, lambda x: math.inf if x > 7.0 else 2.0)
+    assert out.outcome == 'plan_failed' and out.reason == 'stop here'
+    ev = [e for e in ex.events if e['kind'] == 'opening']
+    assert ev and 5.7 < ev[0]['position'] < 6.6, ex.events     # x = 7: 6 m from the start
+
+
+def test_a_window_passed_without_the_event_ends_in_the_contingency_and_plan_failed():
+    robot = FakeRobot()
+    until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [4.0, 6.0]}
+    ex = Executor(_program(until), HALL, robot)
+    out = _run(ex, robot, lambda x: 2.0)
+    assert out.outcome == 'plan_failed' and 'without opening 1 on the left' in out.reason
+    assert 6.4 < ex.position < 7.5                # ended just past the window + margin
+    assert robot.commands[-1][0] == 0.0           # drive off
+
+
+def test_cancel_and_collision_stop_the_robot():
+    for how in ('cancel', 'collision'):
+        robot = FakeRobot()
+        ex = Executor(_program({'event': 'position', 'at': 100.0}), HALL, robot)
+        ex.on_counters(0.0, 0.0, 0.0, 0.0)
+        ex.tick()
+        ex.cancel() if how == 'cancel' else ex.on_collision(1.0, 'north:0')
+        assert ex.tick().outcome == ('cancelled' if how == 'cancel' else 'collided')
+        assert robot.commands[-1][0] == 0.0

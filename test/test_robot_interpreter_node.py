@@ -1,0 +1,130 @@
+"""The ``robot_interpreter`` node over DDS with the ``simulator`` node (issue 11).
+
+The itinerary is published directly (the test fixture's hand-built ``bumpers/schedule/1`` for
+a real route from the route planner), so these tests do not depend on the scheduler; the
+pipeline tests (test_closed_loop_pipeline.py) run every node.
+"""
+
+import json
+import math
+import time
+
+from interpret_fixtures import itinerary, plan_route
+from nav_msgs.msg import Odometry
+import pytest
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from bumpers_ros.payload import encode
+
+pytestmark = pytest.mark.slow
+RTF = 20
+
+
+def _docs(goal_id):
+    m, route = plan_route('maps/second_left.yaml', 'lab', goal_id=goal_id)
+    return m, json.loads(encode('bumpers/route/1', **route)), itinerary(route, m)
+
+
+def _results(msgs, goal_id):
+    out = [json.loads(x.data) for x in msgs]
+    return [r for r in out if r.get('goal_id') == goal_id]
+
+
+def _start(nodes, amount):
+    sim = nodes.start('simulator', map='second_left.yaml', seed=3, real_time_factor=RTF,
+                      uncertain_amounts=f'second_corridor={amount}')
+    interp = nodes.start('robot_interpreter', map='second_left.yaml')
+    return sim, interp
+
+
+@pytest.mark.parametrize('amount', [1.5])
+def test_closed_loop_over_topics_reaches_the_lab(nodes, ros, amount):
+    sim, interp = _start(nodes, amount)
+    results = ros.collect(String, '/bumpers/result', latched=True)
+    status = ros.collect(String, '/bumpers/status')
+    program = ros.collect(String, '/bumpers/program', latched=True)
+    truth = ros.collect(Odometry, '/sim/ground_truth')
+    route_pub = ros.publisher(String, '/bumpers/route', latched=True)
+    sched_pub = ros.publisher(String, '/bumpers/schedule', latched=True)
+    assert ros.wait_for(lambda: truth and sched_pub.get_subscription_count(), 20), \
+        nodes.output(interp)
+    m, route, sched = _docs('g-topics')
+    route_pub.publish(String(data=json.dumps(route)))
+    ros.spin_for(0.5)
+    sched_pub.publish(String(data=json.dumps(sched)))
+    assert ros.wait_for(lambda: _results(results, 'g-topics'), 240), nodes.output(interp)
+    res = _results(results, 'g-topics')[-1]
+    ros.spin_for(1.0)
+    p = truth[-1].pose.pose.position
+    lab = m.places['lab']
+    err = math.hypot(p.x - (lab.x + amount), p.y - lab.y)
+    assert res['outcome'] == 'arrived', (res, nodes.output(interp)[-3000:])
+    assert err <= 0.5, (err, res)
+    assert program and 'LOOP' in json.loads(program[-1].data)['text']
+    st = [json.loads(x.data) for x in status]
+    assert st and {'phase', 'position', 'progress', 'eta', 'belief'} <= set(st[-1])
+    assert max(s['progress'] for s in st) > 0.9
+
+
+def test_cancel_stops_the_robot_and_bad_payloads_are_survived(nodes, ros):
+    sim, interp = _start(nodes, 0.0)
+    results = ros.collect(String, '/bumpers/result', latched=True)
+    events = ros.collect(String, '/bumpers/events')
+    truth = ros.collect(Odometry, '/sim/ground_truth')
+    route_pub = ros.publisher(String, '/bumpers/route', latched=True)
+    sched_pub = ros.publisher(String, '/bumpers/schedule', latched=True)
+    assert ros.wait_for(lambda: truth and sched_pub.get_subscription_count(), 20)
+    # malformed input on both pipeline topics: logged as events, the node keeps serving
+    for bad in ('not json', '{"schema": "bumpers/schedule/1"}', json.dumps(
+            {'schema': 'bumpers/schedule/1', 'goal_id': 'bad', 'steps': [{'kind': 'task',
+                                                                         'do': {'op': 'fly'}}],
+             'route': {'segments': []}})):
+        sched_pub.publish(String(data=bad))
+        route_pub.publish(String(data=bad))
+        ros.spin_for(0.3)
+    assert ros.wait_for(lambda: any(r.get('goal_id') == 'bad' for r in
+                                    (json.loads(x.data) for x in results)), 10)
+    bad = _results(results, 'bad')[-1]
+    assert bad['outcome'] == 'plan_failed' and 'unknown op' in bad['reason']
+    assert any(json.loads(e.data)['kind'] == 'malformed_message' for e in events)
+    m, route, sched = _docs('g-cancel')
+    route_pub.publish(String(data=json.dumps(route)))
+    ros.spin_for(0.3)
+    sched_pub.publish(String(data=json.dumps(sched)))
+    moved = lambda: truth and truth[-1].pose.pose.position.x > 5.0  # noqa: E731
+    assert ros.wait_for(moved, 60), nodes.output(interp)
+    # a second goal while one runs is refused with the reason
+    other = dict(sched, goal_id='g-second')
+    sched_pub.publish(String(data=json.dumps(other)))
+    assert ros.wait_for(lambda: _results(results, 'g-second'), 10)
+    assert _results(results, 'g-second')[-1]['outcome'] == 'refused'
+    answer = ros.call(Trigger, '/bumpers/cancel', Trigger.Request())
+    assert answer.success, answer.message
+    assert ros.wait_for(lambda: _results(results, 'g-cancel'), 10)
+    assert _results(results, 'g-cancel')[-1]['outcome'] == 'cancelled'
+    ros.spin_for(2.0)                 # a few sim seconds at RTF 20: the coast is over
+    x0 = truth[-1].pose.pose.position.x
+    ros.spin_for(1.0)
+    assert abs(truth[-1].pose.pose.position.x - x0) < 0.01
+    assert interp.poll() is None
+
+
+def test_no_planning_or_interpreting_node_reads_ground_truth(nodes, ros):
+    nodes.start('robot_interpreter', map='second_left.yaml')
+    nodes.start('route_planner', map='second_left.yaml')
+    deadline = time.monotonic() + 20
+    names = set()
+    while time.monotonic() < deadline and not {'robot_interpreter', 'route_planner'} <= names:
+        ros.spin_for(0.3)
+        names = set(ros.node.get_node_names())
+    assert {'robot_interpreter', 'route_planner'} <= names
+    ros.spin_for(1.0)
+    subs = ros.node.get_subscriptions_info_by_topic('/sim/ground_truth')
+    readers = {s.node_name for s in subs}
+    assert not readers & {'robot_interpreter', 'route_planner', 'plan_instantiator',
+                          'task_scheduler'}, readers
+    # and the interpreter does read the robot's own counters and sonar
+    joint_readers = {s.node_name for s in
+                     ros.node.get_subscriptions_info_by_topic('/robot/joint_states')}
+    assert 'robot_interpreter' in joint_readers
