@@ -1,7 +1,7 @@
 """Where the package's data lives: the installed share directory, or the source tree.
 
 Parameters such as ``map`` and ``robot`` accept a path or a bare file name; a bare name is
-looked up under ``maps/`` or ``config/`` of the package (section 10 of DESIGN.md).
+looked up under ``maps/`` or ``config/`` of the package (docs/design.md).
 """
 
 import os

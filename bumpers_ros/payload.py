@@ -1,4 +1,4 @@
-"""JSON payloads carried in std_msgs/String (DESIGN.md section 3).
+"""JSON payloads carried in std_msgs/String (docs/design.md).
 
 Every rich message is a JSON object with ``"schema": "bumpers/<name>/<version>"``. Receivers
 call :func:`decode` and get a dict or a :class:`PayloadError` that says what is wrong.

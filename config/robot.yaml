@@ -1,4 +1,4 @@
-# The Hero-1-class tricycle robot and its sources of error (seed section 2.2, DESIGN.md section 5).
+# The Hero-1-class tricycle robot and its sources of error (seed section 2.2, docs/simulator.md).
 # SI units everywhere: m, s, rad (angles written in degrees carry a _deg suffix).
 # The simulator draws every random quantity from one generator seeded by its `seed` parameter.
 body:

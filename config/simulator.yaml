@@ -1,6 +1,6 @@
-# Parameters of the `simulator` node (DESIGN.md sections 3 and 5); the node's defaults come
+# Parameters of the `simulator` node (docs/design.md, docs/simulator.md); the node's defaults come
 # from this file, and `--ros-args --params-file` or `-p name:=value` override them.
-# The shared parameters map, robot and seed are declared by every node (see DESIGN.md 3).
+# The shared parameters map, robot and seed are declared by every node (see docs/design.md).
 # `ros2 param set` may change real_time_factor, sonar_rate and state_rate while the node runs
 # (a bad value is refused with the reason); every other parameter is read-only (read at start).
 simulator:

@@ -1,4 +1,4 @@
-# Parameters of the task_scheduler node (DESIGN.md section 8; docs/scheduler.md).
+# Parameters of the task_scheduler node (docs/scheduler.md; docs/scheduler.md).
 # ros2 run bumpers_ros task_scheduler --ros-args --params-file config/task_scheduler.yaml
 # All of them may be changed with `ros2 param set` while the node runs; a bad value is refused
 # with the reason. They apply to problems that arrive after the change.

@@ -1,6 +1,6 @@
 """Launch the Bumpers node suite: ``ros2 launch bumpers_ros bumpers.launch.py map:=office.yaml``.
 
-The same nodes and parameters as the ``bringup`` executable (DESIGN.md sections 2, 10): exactly
+The same nodes and parameters as the ``bringup`` executable (docs/design.md): exactly
 the node executables installed in the package's lib directory, in pipeline order (a node not
 written yet is left out, so the launch never aborts on a missing executable), and when one of
 them exits the whole launch shuts down, so no node is left running without its parent.

@@ -157,7 +157,8 @@ def itinerary(route: Dict[str, Any], m, every: float = 0.6,
             steps.append(_t({'kind': 'task', 'task': 'stop-near-wall', 'segment': k,
                              'position': start + lo, 'head': 0.0,
                              'do': {'op': 'stop_near_wall', 'distance': stop_at, 'head': 0.0,
-                                    'max': start + hi + 0.5}}, t))
+                                    'max': start + hi + 0.5, 'check': head,
+                                    'every': 1.0}}, t))
             t += s['max_length'] / FAST
             break
         else:

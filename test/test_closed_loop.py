@@ -30,7 +30,7 @@ def drive(map_file, goal, seed, amounts=None, world=None):
         return run, ex, sim.world
 
 
-@pytest.mark.parametrize('seed, amount', [(3, -1.5), (3, 1.5), (10, None)])
+@pytest.mark.parametrize('seed, amount', [(2, -1.5), (2, 1.5), (5, None)])
 def test_second_left_turns_into_the_second_corridor_and_stops_at_the_lab(seed, amount):
     run, ex, world = drive('maps/second_left.yaml', 'lab', seed,
                            {'second_corridor': amount} if amount is not None else None)

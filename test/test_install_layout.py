@@ -1,4 +1,4 @@
-"""The install tree is what a ROS install expects (DESIGN.md sections 2 and 10).
+"""The install tree is what a ROS install expects (docs/design.md).
 
 After ``make build`` (colcon --merge-install into install/), ``ros2 run bumpers_ros <exe>``
 and ``ros2 launch bumpers_ros ...`` must find everything: the ament resource index marker,
@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 INSTALL = Path(os.environ.get('BUMPERS_INSTALL', ROOT / 'install'))
 SHARE = INSTALL / 'share' / 'bumpers_ros'
 LIB = INSTALL / 'lib' / 'bumpers_ros'
-# DESIGN.md section 2: the executables `ros2 run bumpers_ros <exe>` must find.
+# docs/design.md: the executables `ros2 run bumpers_ros <exe>` must find.
 DESIGN_EXECUTABLES = ['simulator', 'route_planner', 'plan_instantiator', 'task_scheduler',
                       'robot_interpreter', 'bringup', 'schedule', 'navigate']
 

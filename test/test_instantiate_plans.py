@@ -62,7 +62,11 @@ def test_hall_132_vr2_instantiates_figure_2_23_with_its_values():
     assert p['obs_dir'] == 0.0 and p['side'] == 'right' and p['wall'] == 'south'
     assert p['wall_angle'] == pytest.approx(-math.pi / 4, abs=1e-4)     # 45 deg, Fig 2.12
     assert p['region']['width'] == pytest.approx(1.2)
-    assert (p['min_region_length'], p['max_region_length']) == (10.35, 15.35)
+    # the region's length runs to the far wall (Figure 2.23): the landmark's bounds, the
+    # segment's own length ending where the wall reads D_max (10.35 .. 15.35 m)
+    lm = r['segments'][1]['landmark']
+    assert (p['region']['min_length'], p['region']['max_length']) == (10.35, 15.35)
+    assert (p['min_region_length'], p['max_region_length']) == tuple(lm['bounds'])
     assert p['optimal_dist'] == pytest.approx(0.6)                      # max(2R, width / 2)
     assert p['d_max'] == pytest.approx(2.5914, abs=1e-4)
     assert p['initial_position'] == pytest.approx(1.575)                # after vr1
@@ -79,10 +83,13 @@ def test_hall_132_vr2_instantiates_figure_2_23_with_its_values():
                                                 'by': {'drift': budget}}}
     assert r11['repeat']['while'] == {'loop': 's1-r12'}                 # MAKE-FINISHED
     rep = r12['repeat']
-    assert rep['when']['change']['by'] == pytest.approx(D_MAX, abs=1e-4)
-    # the far wall may come within D_max from min length - d_max on: the length bounds
-    assert rep['from'] == pytest.approx(1.575 + 10.35 - D_MAX, abs=1e-3)
-    assert rep['to'] == pytest.approx(1.575 + 15.35, abs=1e-3)
+    # a look ahead every stop band, so the wall is seen soon after it comes within D_max
+    assert rep['when']['change']['by'] == pytest.approx(LIBRARY.settings['stop_band'])
+    # the far wall comes within D_max from its earliest place - d_max on, at its latest
+    # place - d_max at the latest: the looks cover that window, half D_max more each side
+    lo, hi = (1.575 + b - D_MAX for b in lm['bounds'])
+    assert rep['from'] == pytest.approx(lo - D_MAX / 2, abs=1e-3)
+    assert rep['to'] == pytest.approx(hi + D_MAX / 2, abs=1e-3)
     # the far wall is expected within the loop's range: the length bounds reach the scheduler
     assert rep['until'] == {'event': 'far_wall', 'distance': round(D_MAX, 4),
                             'window': [rep['from'], rep['to']]}
@@ -109,15 +116,23 @@ def test_second_left_gets_figure_1_10_with_spacings_from_drift_and_width():
     assert follow['repeat']['when']['change']['by'] == {'drift': budget}
     assert follow['requires'] == {'head': -1.5708}                    # right wall, Fig 1.14
     assert follow['repeat']['while'] == {'loop': 's0-spot-corridor'}
-    # a look to the left every corridor width less the margin: no corridor is missed
-    # and a whole number of wall-check spacings at FAST (with the route's shared budget), so
-    # the pattern repeats and the scheduler condenses it
-    width = min(o['width'] for o in seg['landmark']['openings'])
+    # a look to the left at most every stretch over which the cone reads a corridor open: no
+    # corridor is missed; aligned with the wall-check spacing at FAST (with the route's
+    # shared budget), so the pattern repeats and the scheduler condenses it
     by = spot['repeat']['when']['change']['by']
     check = budget / 0.2
     assert p['check_every'] == pytest.approx(check, abs=1e-4)
-    assert by <= width - LIBRARY.settings['look_margin'] < by + check
-    assert by / check == pytest.approx(round(by / check), abs=1e-3)
+    # the stretch over which a look abeam reads the opening open: its width less the sonar
+    # cone's footprint out to the wall across and the depth the event asks (Figure 1.13)
+    # (the followed wall is y = 0: an opening's wall lies its centre's y - the offset across)
+    footprint = min(o['width'] - 2 * (o['centre'][1] - seg['wall']['distance'] +
+                                      p['opening_depth']) * math.tan(math.radians(10.0))
+                    for o in seg['landmark']['openings'])
+    assert p['look_spacing'] == pytest.approx(footprint - LIBRARY.settings['look_margin'],
+                                              abs=1e-3)
+    assert by <= p['look_spacing'] < 2 * by
+    # several looks per wall check (Figure 1.14): a whole number of looks per check spacing
+    assert check / by == pytest.approx(round(check / by), abs=1e-3) and check / by >= 2
     assert spot['requires'] == {'head': 1.5708}
     first = seg['landmark']['openings'][0]
     assert spot['repeat']['from'] == pytest.approx(first['bounds'][0] - first['width'] / 2)
@@ -132,11 +147,13 @@ def test_second_left_gets_figure_1_10_with_spacings_from_drift_and_width():
         second['centre'][1] - followed, abs=0.02)
     assert spot['repeat']['contingency'] == 's0-corridor-missed'
     assert tasks['s0-corridor-missed']['do']['op'] == 'fail'
-    assert turn['do']['op'] == 'turn'
-    assert turn['do']['angle'] == pytest.approx(math.pi / 2, abs=1e-3)
+    # the turn: onto the next segment's path (moved by the opening seen) at SLOW, so the
+    # next segment's looks go on while it turns
+    assert turn['do'] == {'op': 'follow', 'segment': 1, 'speed': 0.061}
+    assert p['turn_angle'] == pytest.approx(math.pi / 2, abs=1e-3)
     assert {'precedes': ['s0-spot-corridor', 's0-turn']} in plans.problem['constraints']
     # the next segment waits for the turn
-    assert tasks['s1-course']['after'] == ['s0-turn']
+    assert tasks['s1-scan']['after'] == ['s0-turn']
 
 
 def test_the_mirrored_hallway_follows_the_left_wall_and_turns_right():
@@ -152,7 +169,8 @@ def test_the_mirrored_hallway_follows_the_left_wall_and_turns_right():
     assert tasks['s0-follow-wall']['requires'] == {'head': 1.5708}
     assert tasks['s0-spot-corridor']['requires'] == {'head': -1.5708}
     assert tasks['s0-spot-corridor']['repeat']['until']['side'] == 'right'
-    assert tasks['s0-turn']['do']['angle'] == pytest.approx(-math.pi / 2, abs=1e-3)
+    assert spec_of(plans, 0)['parameters']['turn_angle'] == pytest.approx(-math.pi / 2,
+                                                                          abs=1e-3)
 
 
 def test_two_specs_of_one_index_each_chosen_in_its_case():
@@ -276,10 +294,11 @@ def test_a_segment_no_schema_covers_raises_no_plan_naming_it():
     for broken in ({'segments': []}, {'segments': [{'index': 0}]}, []):
         with pytest.raises(NoPlan):
             instantiate(broken, LIBRARY, ROBOT)
-    nan = hall()
-    nan['segments'][1]['length'] = float('nan')
-    with pytest.raises(NoPlan, match='length'):
-        instantiate(nan, LIBRARY, ROBOT)
+    for value in (float('nan'), 1e9, -1.0, 'long'):
+        bad = hall()
+        bad['segments'][1]['length'] = value
+        with pytest.raises(NoPlan, match='segment 1: length'):
+            instantiate(bad, LIBRARY, ROBOT)
 
 
 def write(tmp_path, name, text):

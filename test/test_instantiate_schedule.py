@@ -83,16 +83,22 @@ def test_second_left_hallway_schedules_like_the_reference_problem():
     want = renamed(want)
     repeats = [b for b in got if isinstance(b, tuple)]
     ref_repeats = [b for b in want if isinstance(b, tuple)]
-    # the same blocks: the wall checks alone, the look + check loop until the opening, the
-    # last looks with the contingency; then the turn (and our goal step after it)
-    assert [b[1:] for b in repeats] == [b[1:] for b in ref_repeats], (got, want)
-    assert repeats[1][2] == ('look', 'wall-check') and repeats[2][3] is True
+    # the same blocks: the wall checks alone, the loop of looks and checks until the
+    # opening, the last looks with the contingency; then the turn (and our goal step after
+    # it). The reference looks once per wall check every 1.5 m, wider than the stretch over
+    # which the sonar cone reads a 1.9 m opening open (about 1 m): ours look twice per
+    # check, 0.57 m apart (Figure 1.14's two measurements per head swing)
+    assert [(b[1], b[3]) for b in repeats] == [(b[1], b[3]) for b in ref_repeats], (got, want)
+    assert repeats[0][2] == ref_repeats[0][2] == ('wall-check',)
+    assert sorted(repeats[1][2]) == ['look', 'look', 'wall-check'] and repeats[-1][3] is True
+    assert sorted(ref_repeats[1][2]) == ['look', 'wall-check']
     assert got[:2] == ['orient', 'wall-check'] and want[0] == 'wall-check'
-    assert got[-2:] == ['turn', 'goal'] and want[-1] == 'turn'
-    # the same speeds: FAST while only the wall is checked, SLOW and FAST in the look loop
+    assert got[-2:] == ['follow', 'goal'] and want[-1] == 'turn'
+    # FAST while only the wall is checked; the look loop is driven slower, with SLOW among
+    # its speeds for the head's swings, as the reference's
     sp, ref_sp = speeds(mine.to_json()['steps']), speeds(ref.to_json()['steps'])
     assert sp[0] == ref_sp[0] == [0.3048]
-    assert set(sp[1]) == set(ref_sp[1]) == {0.06096, 0.3048}
+    assert 0.06096 in sp[1] and set(ref_sp[1]) == {0.06096, 0.3048}
 
 
 @pytest.mark.parametrize('name, a, b', [('second_left', 'start', 'lab'),

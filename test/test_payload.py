@@ -1,4 +1,4 @@
-"""The JSON payload convention of DESIGN.md section 3: schema tags, refusals that say why."""
+"""The JSON payload convention of docs/design.md: schema tags, refusals that say why."""
 
 import pytest
 

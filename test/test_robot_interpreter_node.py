@@ -12,13 +12,14 @@ import time
 from interpret_fixtures import itinerary, plan_route
 from nav_msgs.msg import Odometry
 import pytest
+from ros_harness import stop
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from bumpers_ros.payload import encode
 
 pytestmark = pytest.mark.slow
-RTF = 20
+RTF = 10          # joint_states every 0.1 s of sim time (the simulator: once per 10 ms tick)
 
 
 def _docs(goal_id):
@@ -128,3 +129,54 @@ def test_no_planning_or_interpreting_node_reads_ground_truth(nodes, ros):
     joint_readers = {s.node_name for s in
                      ros.node.get_subscriptions_info_by_topic('/robot/joint_states')}
     assert 'robot_interpreter' in joint_readers
+
+
+def test_a_simulator_restart_ends_the_running_goal_with_the_robot_stopped(nodes, ros):
+    sim, interp = _start(nodes, 0.0)
+    results = ros.collect(String, '/bumpers/result', latched=True)
+    truth = ros.collect(Odometry, '/sim/ground_truth')
+    route_pub = ros.publisher(String, '/bumpers/route', latched=True)
+    sched_pub = ros.publisher(String, '/bumpers/schedule', latched=True)
+    assert ros.wait_for(lambda: truth and sched_pub.get_subscription_count(), 20)
+    m, route, sched = _docs('g-restart')
+    route_pub.publish(String(data=json.dumps(route)))
+    ros.spin_for(0.3)
+    sched_pub.publish(String(data=json.dumps(sched)))
+    assert ros.wait_for(lambda: truth and truth[-1].pose.pose.position.x > 4.0, 60)
+    # the simulator dies and a new run starts: /clock and the counters begin again at 0
+    stop(sim)
+    sim = nodes.start('simulator', map='second_left.yaml', seed=3, real_time_factor=RTF)
+    assert ros.wait_for(lambda: _results(results, 'g-restart'), 30), nodes.output(interp)
+    res = _results(results, 'g-restart')[-1]
+    assert res['outcome'] == 'plan_failed' and 'restarted' in res['reason'], res
+    truth.clear()
+    ros.spin_for(2.0)
+    assert truth and truth[-1].pose.pose.position.x == pytest.approx(3.0, abs=0.01)
+    assert interp.poll() is None
+
+
+def test_a_restarted_interpreter_does_not_drive_a_stale_latched_schedule(nodes, ros):
+    sim, interp = _start(nodes, 0.0)
+    results = ros.collect(String, '/bumpers/result', latched=True)
+    events = ros.collect(String, '/bumpers/events')
+    route_pub = ros.publisher(String, '/bumpers/route', latched=True)
+    sched_pub = ros.publisher(String, '/bumpers/schedule', latched=True)
+    assert ros.wait_for(lambda: sched_pub.get_subscription_count(), 20)
+    m, route, sched = _docs('g-stale')
+    route_pub.publish(String(data=json.dumps(route)))
+    ros.spin_for(0.3)
+    sched_pub.publish(String(data=json.dumps(sched)))
+    assert ros.wait_for(lambda: any(json.loads(e.data)['kind'] == 'program_started'
+                                    for e in events), 20)
+    stop(interp)                      # the interpreter dies while its goal runs
+    events.clear()
+    interp = nodes.start('robot_interpreter', map='second_left.yaml')
+    assert ros.wait_for(lambda: any(json.loads(e.data)['kind'] == 'stale_schedule'
+                                    for e in events), 60), nodes.output(interp)
+    assert not any(json.loads(e.data)['kind'] == 'program_started' for e in events)
+    # a new goal is driven as usual
+    sched_pub.publish(String(data=json.dumps(dict(sched, goal_id='g-fresh'))))
+    assert ros.wait_for(lambda: any(json.loads(e.data)['kind'] == 'program_started'
+                                    for e in events), 20), nodes.output(interp)
+    ros.call(Trigger, '/bumpers/cancel', Trigger.Request())
+    assert ros.wait_for(lambda: _results(results, 'g-fresh'), 10)

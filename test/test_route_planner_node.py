@@ -1,4 +1,4 @@
-"""The route_planner node over DDS: routes, latched topics, and every refusal (DESIGN.md 3, 6)."""
+"""The route_planner node over DDS: routes, latched topics, and every refusal (docs/route.md)."""
 
 import json
 import math

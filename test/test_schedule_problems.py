@@ -76,6 +76,17 @@ def test_forbin_factory_picks_bit_plans_by_evaporation():
     assert by['gizmo-get']['start'] >= by['gizmo-push-button']['lower'] + 14
 
 
+def test_forbin_factory_first_schedule_is_table_6_5():
+    """The seed's stopping rule (first complete schedule) reaches 46 within ~100 prefixes."""
+    result = solve(_problem('forbin_factory'), optimize=False)
+    assert result.feasible and result.stats['strategy'] == 'best'
+    assert result.finish['lower'] == 46
+    assert result.stats['prefixes_expanded'] <= 100
+    order = [s['task'] for s in result.task_steps()]
+    assert order[:4] == ['widget-get-bit', 'widget-put-bit', 'widget-push-button',
+                         'gizmo-swap-get-bit']       # the gizmo bit fetched while the lathe runs
+
+
 @pytest.mark.parametrize('name, fielder, first_cover', [
     ('baseball_double_play', 'first-baseman', 'pitcher'),
     ('baseball_bunt', 'third-baseman', 'first-baseman'),

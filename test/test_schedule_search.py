@@ -1,13 +1,15 @@
 """The search on section 6.2's random workstations and its statistics, trace and critics."""
 
 import math
+from pathlib import Path
 
 import pytest
 
-from bumpers_ros.schedule import parse_problem, solve
+from bumpers_ros.schedule import load_problem, parse_problem, solve
 from bumpers_ros.schedule.generate import random_workstations, strip_meta
 from bumpers_ros.schedule.improve import visit_times
-from bumpers_ros.schedule.search import SearchOptions
+from bumpers_ros.schedule.sda import SDA
+from bumpers_ros.schedule.search import Prefix, Searcher, SearchOptions
 
 
 def _check_tour(doc, result):
@@ -181,3 +183,48 @@ def test_reasons_vocabulary_of_appendix_a():
     assert seen <= set(REASONS)
     first = result.task_steps()[0]
     assert 'closest-dl' in first['reasons']
+
+
+def _forbin_searcher():
+    """Return a Searcher over the Forbin factory (section 6.4) and its root prefix."""
+    problem = load_problem(Path(__file__).resolve().parents[1] / 'config' / 'problems'
+                           / 'forbin_factory.yaml')
+    sda = SDA(problem.tasks, problem.pos, problem.conditionals, problem.loops)
+    sda.reduce()
+    searcher = Searcher(sda, problem.domain, problem.start_time, SearchOptions(), None)
+    state = sda.initial()
+    root = Prefix(None, None, problem.domain.initial_world, state, problem.start_time, 0,
+                  None, sda.pending(state))
+    return searcher, root
+
+
+def _follow(searcher, prefix, names):
+    for name in names:
+        children, dead = searcher.expand(prefix)
+        assert dead is None
+        prefix = next(c for c in children if searcher.tasks[c.step.task].name == name)
+    return prefix
+
+
+def test_remaining_estimate_counts_each_set_of_alternatives_once():
+    """4.7.1: an undecided set of alternative plans counts as its shortest plan, once."""
+    searcher, root = _forbin_searcher()
+    groups = sorted((len(m), k) for m, k in searcher.alt_groups)
+    assert groups == [(7, 1), (7, 1)]                  # widget-bit, gizmo-bit: 3 plans each
+    assert searcher.remaining_estimate(root) == 20 - 2 * 6
+    searcher.dead_end(root)
+    after = _follow(searcher, root, ['widget-get-bit'])   # plan 2: the others evaporate
+    assert searcher.remaining_estimate(after) == 4 + 4
+
+
+def test_sampled_step_leaves_out_the_wait_of_a_restriction():
+    """While the lathe runs the chuck's wait is one wait, not each ready task's step (4.7.1)."""
+    searcher, root = _forbin_searcher()
+    searcher.dead_end(root)
+    running = _follow(searcher, root, ['widget-get-bit', 'widget-put-bit',
+                                       'widget-push-button'])
+    assert running.world.restrictions
+    cands, dead = searcher.ready(running)
+    assert dead is None
+    assert max(c.transition.lower for c in cands) >= 11       # remove-bit waits for the run
+    assert searcher.sampled <= 4.0                            # travel + duration only

@@ -1,4 +1,4 @@
-"""The robot's error models in the stepped simulation (seed 2.2.1, DESIGN.md 5): seeded runs."""
+"""The robot's error models in the stepped simulation (seed 2.2.1): seeded runs."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Sonar cone ray casts and wall contact in the PyBullet world (seed 2.2.2, DESIGN.md 5)."""
+"""Sonar cone ray casts and wall contact in the PyBullet world (seed 2.2.2, docs/simulator.md)."""
 
 import math
 

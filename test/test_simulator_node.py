@@ -1,11 +1,11 @@
-"""The ``simulator`` node over DDS: DESIGN.md section 3's robot and sim interfaces."""
+"""The ``simulator`` node over DDS: docs/design.md's robot and sim interfaces."""
 
 import json
 import math
 from pathlib import Path
 import time
 
-from geometry_msgs.msg import PoseWithCovarianceStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 import pytest
 from rosgraph_msgs.msg import Clock
@@ -33,6 +33,7 @@ def test_simulator_node_interface(nodes, ros):
     proc = nodes.start('simulator', map='second_left.yaml', seed=3, real_time_factor=20,
                        uncertain_amounts='second_corridor=0.5', use_sim_time=True)
     truth = ros.collect(Odometry, '/sim/ground_truth')
+    true_pose = ros.collect(PoseStamped, '/sim/true_pose')
     joints = ros.collect(JointState, '/robot/joint_states')
     true_joints = ros.collect(JointState, '/sim/true_joint_states')
     clock = ros.collect(Clock, '/clock')
@@ -50,6 +51,11 @@ def test_simulator_node_interface(nodes, ros):
     start = truth[-1].pose.pose.position
     assert (start.x, start.y) == pytest.approx((3.0, 1.0))
     assert joints[-1].name == ['drive_wheel', 'steering', 'head']
+    # the true pose for RViz (no TF): a PoseStamped in map, the same pose as the Odometry
+    assert ros.wait_for(lambda: true_pose, 5)
+    assert true_pose[-1].header.frame_id == 'map'
+    assert (true_pose[-1].pose.position.x, true_pose[-1].pose.position.y) == pytest.approx(
+        (3.0, 1.0))
 
     # sim time follows real_time_factor: never faster than asked (the tick budget caps it);
     # the lower bound is loose, because a loaded 2-core machine may starve the node for a while

@@ -1,4 +1,4 @@
-"""The map loader (DESIGN.md section 4): every refusal names the file, the entry and the reason.
+"""The map loader (docs/maps.md): every refusal names the file, the entry and the reason.
 
 Also the true world of an uncertain map (``with_amounts``), floor surfaces and goal parsing.
 """

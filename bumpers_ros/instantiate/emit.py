@@ -340,9 +340,9 @@ class SpecInstance:
 def share_drift_budget(tasks: List[dict], drift: Mapping[str, float]) -> Optional[float]:
     """Give every drift-spaced loop the smallest budget; count those that end at a position.
 
-    The robot domain holds one drift budget for the whole problem (robot_domain.md: no
-    transition may take the drift past it), so the loops must agree on it: the smallest
-    one, the most cautious. A loop that ends at ``to`` (not with another loop, nor on an
+    The robot domain keeps each loop's own budget (robot_domain.md), but the closed loop
+    on second_left stays clear of the walls with the smallest one, the most cautious
+    (docs/instantiator.md). A loop that ends at ``to`` (not with another loop, nor on an
     event window) gets ``times``: its iterations within [from, to] at the slowest speed's
     spacing (e / bound, the fewest) and at the fastest's (the most). Returns the budget
     (None: no drift-spaced loop).

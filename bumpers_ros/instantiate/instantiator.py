@@ -19,6 +19,8 @@ from bumpers_ros.tsl import print_spec
 
 PLANS_SCHEMA = 'bumpers/plans/1'
 SEGMENT_KEYS = ('index', 'type', 'feedback', 'length', 'entry', 'exit')
+MAX_LENGTH = 1e5        # m: no building's route is longer (loops would count billions)
+MAX_SEGMENTS = 10000
 
 
 class NoPlan(ValueError):
@@ -48,17 +50,21 @@ def _check_route(route: Mapping) -> None:
     segs = route.get('segments')
     if not isinstance(segs, list) or not segs:
         raise NoPlan('-', 'the route has no segments')
+    if len(segs) > MAX_SEGMENTS:
+        raise NoPlan('-', f'{len(segs)} segments: more than {MAX_SEGMENTS}')
     for i, s in enumerate(segs):
         if not isinstance(s, Mapping):
             raise NoPlan(i, 'is not a mapping')
+        if isinstance(s.get('index'), bool) or not isinstance(s.get('index'), int):
+            raise NoPlan(i, f'index: {s.get("index")!r} is not a whole number')
         missing = [k for k in SEGMENT_KEYS if k not in s]
         if missing:
             raise NoPlan(s.get('index', i), f'missing field(s) {", ".join(missing)}')
         for k in ('length', 'min_length', 'max_length', 'width'):
             v = s.get(k, 0.0)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-                    or v < 0:
-                raise NoPlan(s['index'], f'{k}: {v!r} is not a finite length')
+                    or not 0 <= v <= MAX_LENGTH:
+                raise NoPlan(s['index'], f'{k}: {v!r} is not a length in [0, {MAX_LENGTH:g}] m')
         for k in ('entry', 'exit'):
             p = s[k]
             if not isinstance(p, Mapping) or not all(

@@ -83,6 +83,20 @@ def _gaps(openings: Sequence[Mapping], start: float, margin: float) -> List[List
     return gaps
 
 
+def footprint_width(opening: Mapping, wall: Mapping, wall_distance: float, look_wall: float,
+                    depth: float, half_angle: float) -> float:
+    """Return the stretch over which a look abeam reads an opening open (1.2.4, 2.2.2).
+
+    A reading is the nearest return in the cone, so a look reads more than the opening
+    event's ``wall_distance + depth`` only while the whole cone passes the gap out to that
+    range: the opening's width less the cone's footprint there, 2 (d + depth) tan(phi), d the
+    distance across to the wall the opening is in. Looks further apart than this can miss it.
+    """
+    across = _across(wall, opening['centre']) if 'centre' in opening else None
+    d = across - wall_distance if across is not None and across > wall_distance else look_wall
+    return float(opening['width']) - 2.0 * (d + depth) * math.tan(half_angle)
+
+
 def scan_spacing(d_max: float, lateral: float) -> float:
     """Return S_max = D_max sin(theta2) of Figure 2.13 for a landmark ``lateral`` m off the path.
 
@@ -144,8 +158,6 @@ def plan_variables(route: Mapping, i: int, robot: Mapping[str, Any],
     last = expected[-1] if expected else {}
     if lm_kind == 'opening' and (last.get('door') or last.get('kind') == 'door'):
         lm_kind = 'door'                # the n-th opening is a door (route.md `door`)
-    widths = [float(o['width']) for o in expected] or [float(lm.get('width', d_max))]
-    look_spacing = max(settings['min_spacing'], min(widths) - settings['look_margin'])
     nxt = segs[i + 1] if i + 1 < len(segs) else None
     exit_yaw = float(seg['exit']['yaw'])
     turn_yaw = float(nxt['exit']['yaw']) if nxt else exit_yaw
@@ -164,6 +176,10 @@ def plan_variables(route: Mapping, i: int, robot: Mapping[str, Any],
     across = _across(wall, target['centre']) if target and 'centre' in target else None
     look_wall = across - wall_distance if across is not None and across > wall_distance \
         else width
+    depth = float(settings.get('opening_depth', 0.5))
+    look_spacing = max(settings['min_spacing'], min(
+        [footprint_width(o, wall, wall_distance, look_wall, depth, robot['half_angle'])
+         for o in expected] or [float(lm.get('width', d_max))]) - settings['look_margin'])
     bearing = math.asin(min(1.0, lateral / d_max))      # Figure 2.13: first sight at D_max
     scan_sign = lm_sign if lm_kind in ('opening', 'door', 'corner') else sign
     a, b = seg['entry'], seg['exit']
@@ -210,13 +226,14 @@ def plan_variables(route: Mapping, i: int, robot: Mapping[str, Any],
         'landmark_at': start + float(lm.get('distance', seg['length'])),
         'landmark_window': [start + ahead[0], start + ahead[1]],
         'expected': expected, 'doors': doors, 'gaps': gaps,
-        'opening_depth': float(settings.get('opening_depth', 0.5)),
+        'opening_depth': depth,
         'openings_left': list(openings.get('left', [])),
         'openings_right': list(openings.get('right', [])),
         'turn_angle': turn_angle, 'turn_yaw': turn_yaw,
         'entry_yaw': float(seg['entry']['yaw']), 'exit_yaw': exit_yaw,
         'is_last': nxt is None,
         'next_feedback': nxt['feedback'] if nxt else '',
+        'next_segment': int(nxt['index']) if nxt else int(seg['index']),
         # the goal along the route, from this segment's (planned) start: nominal and bounds
         'goal': {'x': float(route['goal'][0]), 'y': float(route['goal'][1]),
                  'at': start + total - starts[i]['nominal'],

@@ -38,7 +38,9 @@ class BeliefSettings:
     sonar_model: float = 0.03        # m sd added for the head error and the map's tolerance
     gate: float = 3.0                # innovation gate, standard deviations
     gate_floor: float = 0.15         # ... but at least this many metres
-    lost_after: int = 5              # readings in a row outside the gate: widen the belief
+    lost_after: int = 3              # readings in a row outside the gate: widen the belief
+    uncertain_longer: float = 0.25   # m a reading into a map part not placed may be longer
+    nearer_gate: float = 0.6         # m a reading of a placed wall may be nearer than believed
 
 
 @dataclass
@@ -185,11 +187,14 @@ class Belief:
         S = float(H @ self.P @ H + R)
         innovation = reading - predicted
         gate = max(s.gate * math.sqrt(S), s.gate_floor)
-        if uncertain and innovation > max(2.0 * math.sqrt(R), 0.05):
+        if uncertain and innovation > max(s.uncertain_longer, 2.0 * math.sqrt(R)):
             # a map part not placed yet: a reading longer than the map says may look into
             # an opening that lies elsewhere; a shorter one cannot (walls only slide)
             self.rejected += 1
             return Correction(stamp, False, reading, predicted, 'longer, uncertain walls')
+        if innovation < 0 and not uncertain:
+            # nearer than believed: with walls that do not move, only the belief can be off
+            gate = max(gate, s.nearer_gate)
         if abs(innovation) > gate:
             self.rejected += 1
             self.gated += 1
@@ -197,8 +202,8 @@ class Belief:
                 # readings keep disagreeing: the belief is lost; widen it to take them again
                 self.P[0, 0] += 0.3 ** 2
                 self.P[1, 1] += 0.3 ** 2
-                self.P[2, 2] += math.radians(10) ** 2
-                self.P[3, 3] += (2 * s.step) ** 2
+                self.P[2, 2] += math.radians(20) ** 2
+                self.P[3, 3] += (3 * s.step) ** 2
                 self.gated = 0
                 self.relocated += 1
             return Correction(stamp, False, reading, predicted, 'outside the gate')

@@ -21,6 +21,8 @@ ALIASES = {
     'measure': 'measure_distance', 'plan_failed': 'fail',
 }
 EVENTS = ('opening', 'far_wall', 'position', 'goal')
+HEAD_WAIT = 0.1             # s: a transition waiting longer for the head stops the drive
+DRIVEN = ('turn', 'goal', 'stop_near_wall', 'follow')     # ops that drive on after such a stop
 
 
 class CompileError(ProgramError):
@@ -75,6 +77,9 @@ def expand(op: str, args: Dict[str, Any], step: Optional[dict],
         if 'angle' not in out and args.get('side') in ('left', 'right'):
             out['angle'] = SIDES[args['side']]
         return [Instruction('turn', out)]
+    if op == 'follow' and 'speed' in args:      # turn onto the next path at a speed
+        return [Instruction('set_speed', {'speed': args['speed']}),
+                Instruction('follow', {'segment': args.get('segment')})]
     if op == 'goal':
         return [Instruction('goal', {k: args[k] for k in ('tolerance',) if k in args})]
     if op == 'stop' and 'reason' in args:
@@ -118,6 +123,8 @@ class _State:
         self.head: Optional[float] = None
         self.speed: Optional[float] = None
         self.drive = False
+        self.held = False           # the drive is off only to wait for the head
+        self.ever_held = False      # ... at some point (a loop's event may come there)
         self.segment: Optional[int] = None
 
 
@@ -135,7 +142,7 @@ def compile_schedule(doc: Dict[str, Any], route: Optional[Dict[str, Any]] = None
         raise CompileError('schedule.route', "must be the problem's route: entry with "
                            'segments (docs/pipeline.md)')
     state = _State()
-    body = _compile_steps(steps, 'steps', state)
+    body = _compile_steps(rebase(steps, summary), 'steps', state)
     merged = merge_route(summary, route)
     finish = dict(doc.get('finish') or {})
     last = steps[-1] if isinstance(steps[-1], dict) else {}
@@ -143,6 +150,64 @@ def compile_schedule(doc: Dict[str, Any], route: Optional[Dict[str, Any]] = None
     finish.setdefault('upper', _num(last.get('upper')))
     finish['safe'] = _num(last.get('safe'))
     return Program(str(doc.get('goal_id', '')), body, merged, finish)
+
+
+def _offsets(summary: Dict[str, Any]) -> Dict[Any, float]:
+    """Return each segment's planned_start less its start (instantiator.md, pipeline.md)."""
+    out = {}
+    for s in summary.get('segments') or []:
+        if isinstance(s, dict) and _num(s.get('planned_start')) is not None and \
+                _num(s.get('start')) is not None:
+            out[s.get('index')] = float(s['planned_start']) - float(s['start'])
+    return out
+
+
+def rebase(steps: List[Any], summary: Dict[str, Any]) -> List[Any]:
+    """Return the steps with each segment's positions from its start, not its planned_start.
+
+    The instantiator plans a segment that follows a run-time event from the latest the event
+    may come (its window's end); the executor measures positions from the segment's start,
+    re-based where the event is seen, so a step's positions move back by the difference.
+    """
+    off = _offsets(summary)
+    if not any(abs(v) > 1e-9 for v in off.values()):
+        return steps
+
+    def shift(step: Any, seg: Any) -> Any:
+        if not isinstance(step, dict):
+            return step
+        seg = step.get('segment', seg)
+        d = off.get(seg, 0.0)
+        out = dict(step)
+        for k in ('position', 'to', 'from'):
+            if _num(out.get(k)) is not None:
+                out[k] = float(out[k]) - d
+        do = out.get('do')
+        if isinstance(do, dict) and _num(do.get('max')) is not None:
+            out['do'] = dict(do, max=float(do['max']) - d)
+        rep = out.get('repeat')
+        if out.get('kind') == 'repeat' and isinstance(rep, dict):
+            body = rep.get('body') if isinstance(rep.get('body'), list) else []
+            first = next((b.get('segment') for b in body if isinstance(b, dict)
+                          and b.get('segment') is not None), seg)
+            rep = dict(rep, body=[shift(b, first) for b in body])
+            if isinstance(rep.get('contingency'), list):
+                rep['contingency'] = [shift(b, first) for b in rep['contingency']]
+            u = rep.get('until')
+            if isinstance(u, dict):
+                du = off.get(out.get('segment', first), 0.0)
+                u = dict(u)
+                if _num(u.get('at')) is not None:
+                    u['at'] = float(u['at']) - du
+                w = u.get('window')
+                if isinstance(w, (list, tuple)) and len(w) == 2 and \
+                        all(_num(x) is not None for x in w):
+                    u['window'] = [float(w[0]) - du, float(w[1]) - du]
+                rep['until'] = u
+            out['repeat'] = rep
+        return out
+
+    return [shift(s, None) for s in steps]
 
 
 def _compile_steps(steps: List[Any], entry: str, state: _State) -> List[Node]:
@@ -193,11 +258,22 @@ def _compile_steps(steps: List[Any], entry: str, state: _State) -> List[Node]:
                 # (drive to P): the step's position, metres along the route (robot_domain.md)
                 out.append(Instruction('wait', {'position': to}, step=i,
                                        segment=state.segment))
+                hold = _num(step.get('wait'))
+                if hold is not None and hold > HEAD_WAIT:
+                    # the robot stands still while the head turns on (robot_domain.md
+                    # `wait`; Figure 1.14's (set robot-speed 0.0fps) (wait 10 seconds))
+                    state.drive, state.held, state.ever_held = False, True, True
+                    out.append(Instruction('stop', step=i, segment=state.segment))
         if kind == 'task' or 'do' in step:
             if 'do' not in step:
                 raise CompileError(where, f'task {step.get("task", "")!r} has no do: mapping '
                                    "(the interpreter's instruction, docs/interpreter.md)")
             for ins in instruction_from(step['do'], f'{where}.do', step):
+                if state.held and ins.op in DRIVEN:
+                    # stopped for the head only: the driven op goes on at the speed set
+                    out.append(Instruction('set_drive', {'on': True}, step=i,
+                                           segment=state.segment))
+                    state.drive, state.held = True, False
                 _track(ins, state)
                 out.append(ins)
         elif kind not in (None, 'transition'):
@@ -213,7 +289,7 @@ def _track(ins: Instruction, state: _State) -> None:
     elif ins.op in ('stop', 'stop_near_wall', 'home_steering'):
         state.drive = False
     elif ins.op == 'set_drive':
-        state.drive = bool(ins.args['on'])
+        state.drive, state.held = bool(ins.args['on']), False
     elif ins.op == 'measure_distance' and 'head' in ins.args:
         state.head = ins.args['head']
 
@@ -263,8 +339,11 @@ def _compile_repeat(step: Dict[str, Any], where: str, state: _State) -> Loop:
         cstate = _State()
         cstate.segment = inner_state.segment
         cont = _compile_steps(rep['contingency'], f'{where}.repeat.contingency', cstate)
-    # after a loop (ended on its event at any point of its body) nothing is known
+    # after a loop (ended on its event at any point of its body) nothing is known; if the
+    # body stops for the head somewhere, the next op that drives turns the drive on again
     state.head, state.speed, state.drive = None, None, False
+    state.held = state.held or inner_state.ever_held
+    state.ever_held = state.ever_held or inner_state.ever_held
     state.segment = inner_state.segment
     loop = Loop(inner, dict(until) if until else None, (lo_i, hi_i), cont, step.get('_index'),
                 seg0, _num(step.get('lower')), _num(step.get('safe')), _num(step.get('upper')),

@@ -211,6 +211,8 @@ class Executor:
                         if 0 <= j < len(self.segments)} - {None}
                 if near:
                     self.belief.update(self.walls, value, r.head, r.stamp, only=near)
+                else:       # a route that is one landmark stretch: every wall is a landmark
+                    self.belief.update(self.walls, value, r.head, r.stamp)
             self._update_position()
         for frame in self.stack:
             if frame.watch is not None and not frame.watch.seen:
@@ -231,6 +233,10 @@ class Executor:
     def cancel(self) -> None:
         """Stop the robot and end the run as cancelled."""
         self._finish('cancelled', 'cancelled on request')
+
+    def fail(self, reason: str) -> None:
+        """End the run as plan_failed for a cause outside the program (the robot restarted)."""
+        self._finish('plan_failed', reason)
 
     # --- the interpreter loop ----------------------------------------------------------
     def tick(self) -> Optional[Outcome]:
@@ -393,7 +399,7 @@ class Executor:
             limit = float(u.get('wall_distance', 2.0)) + float(u.get('depth', 0.5))
             is_open = value > min(limit, self.lim.d_max - 0.05)
             pos = self._position_at(r.stamp)
-            lo = _window(u)[0]
+            lo = self._count_from(u)
             if is_open and not w.open_now:
                 w.open_now = True
                 if lo is None or pos >= lo - float(u.get('margin', 0.5)) - 1.0:
@@ -418,10 +424,38 @@ class Executor:
                 v = self.belief.pose_at(r.stamp)
                 d = v[2] + r.head
                 hit = (v[0] + value * math.cos(d), v[1] + value * math.sin(d))
-                if self.map.uncertain and self._group_at(hit) is None:
+                if self.map.uncertain and self._group_at(hit) is None and \
+                        not self._on_landmark_wall(hit):
                     return
                 w.seen = True
                 w.detail = {'position': self._position_at(r.stamp), 'range': value}
+
+    def _on_landmark_wall(self, hit: Tuple[float, float], tol: float = 1.0) -> bool:
+        """Tell whether ``hit`` lies on the segment's landmark wall (a far wall the map knows)."""
+        seg = self.segments[self.segment] if self.segments else {}
+        g = ((seg.get('landmark') or {}).get('wall') or {}).get('geometry') or []
+        for (ax, ay), (bx, by) in zip(g, g[1:]):
+            dx, dy = bx - ax, by - ay
+            n2 = dx * dx + dy * dy
+            t = 0.0 if n2 < 1e-12 else \
+                max(0.0, min(1.0, ((hit[0] - ax) * dx + (hit[1] - ay) * dy) / n2))
+            if math.hypot(hit[0] - ax - t * dx, hit[1] - ay - t * dy) <= tol:
+                return True
+        return False
+
+    def _count_from(self, u: Dict[str, Any]) -> Optional[float]:
+        """Return where openings start to count: the event's window or an earlier opening's."""
+        lo = _window(u)[0]
+        if lo is None:
+            return None
+        seg = self.segments[self.segment] if self.segments else {}
+        side = u.get('side', 'left')
+        base = self.seg_start[self.segment] if self.seg_start else 0.0
+        for o in ((seg.get('landmark') or {}).get('openings') or []):
+            if o.get('side', side) == side and int(o.get('n', 0)) < int(u.get('n', 1)):
+                b = o.get('bounds') or [o.get('distance', 0.0)] * 2
+                lo = min(lo, base + float(b[0]) - float(o.get('width', 0.0)) / 2.0)
+        return lo
 
     def _openings_passed(self, u: Dict[str, Any]) -> int:
         """Count the openings on the side that the route puts behind the robot already."""
@@ -527,7 +561,7 @@ class Executor:
                  f'{self.amounts[group.name]:+.2f}')
 
     def _group_at(self, hit: Tuple[float, float]):
-        """The uncertain group whose walls may lie at ``hit`` (None: none may)."""
+        """Return the uncertain group whose walls may lie at ``hit`` (None: none may)."""
         for g in self.map.uncertain:
             lo, hi = g.range
             if any(g.contains((hit[0] - a * g.shift[0], hit[1] - a * g.shift[1]))
@@ -618,10 +652,17 @@ class Executor:
         elif op == 'stop_near_wall':
             self._head(_angle(a.get('head', 0.0)))
             self.block = {'kind': 'stop_near_wall', 'phase': 0, 'since': self.now,
-                          'distance': float(a['distance']), 'max': a.get('max')}
+                          'distance': float(a['distance']), 'max': a.get('max'),
+                          'head': _angle(a.get('head', 0.0)), 'check': a.get('check'),
+                          'every': float(a.get('every', 1.0)),
+                          'checked_at': self.encoder or 0.0, 'checking': False}
         elif op == 'turn':
             if 'speed' in a:
                 self.speed = min(abs(float(a['speed'])), lim.speeds[-1])
+            if not self.drive_on:           # a turn is driven: at a speed a turn allows
+                self.speed = min(self.speed, lim.speeds[1])
+                self.drive_on = True
+                self.robot.command(drive=self.speed)
             self.block = {'kind': 'turn', 'phase': 0, 'since': self.now,
                           'until': (self.encoder or 0.0) + max(float(a.get('after', 0.0)), 0.0),
                           'yaw': a.get('yaw'), 'angle': a.get('angle')}
@@ -740,7 +781,20 @@ class Executor:
                 return True
             b['phase'] = 0
             return False
-        # stop_near_wall: keep looking until the wall is within the distance
+        # stop_near_wall: keep looking until the wall is within the distance; with
+        # ``check``, a look at the followed wall every ``every`` m keeps the course
+        if b['checking']:
+            b['checking'] = False
+            self._correct()
+            self._head(b['head'])
+            b['phase'], b['since'] = 1, now
+            return False
+        if b.get('check') is not None and value > b['distance'] + 0.5 and \
+                self.encoder - b['checked_at'] >= b['every']:
+            b['checking'], b['checked_at'] = True, self.encoder
+            self._head(_angle(b['check']))
+            b['phase'], b['since'] = 1, now
+            return False
         if value <= b['distance']:
             self.drive_on = False
             self.robot.command(drive=0.0)

@@ -26,7 +26,7 @@ OPS: Dict[str, tuple] = {
     'steering_correction': ((), ('lookahead',)),    # (make-steering-correction)
     'wait': ((), ('seconds', 'distance', 'position', 'course')),   # (wait 4 seconds)
     'follow': (('segment',), ()),                   # (follow segment 1): the path to correct to
-    'stop_near_wall': (('distance',), ('head', 'window', 'max')),   # Figure 2.15
+    'stop_near_wall': (('distance',), ('head', 'window', 'max', 'check', 'every')),  # 2.15
     'turn': ((), ('angle', 'after', 'yaw', 'speed')),   # (turn left 90): onto the next path
     'goal': ((), ('tolerance',)),                   # (goal): servo to the goal, drive off
     'scan': (('from', 'to'), ('step',)),            # (scan -90 +90): find a landmark

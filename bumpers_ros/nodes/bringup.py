@@ -19,7 +19,7 @@ from typing import Dict, List, Optional, Sequence
 
 from bumpers_ros.nodes.children import describe_exit, die_with_parent
 
-# Pipeline order (DESIGN.md section 1): the simulator first so /clock exists for the others.
+# Pipeline order (docs/design.md): the simulator first so /clock exists for the others.
 NODES = ('simulator', 'route_planner', 'plan_instantiator', 'task_scheduler',
          'robot_interpreter')
 

@@ -19,7 +19,7 @@ from bumpers_ros.payload import clip, decode, encode, MAX_ECHO, PayloadError
 EVENT_SCHEMA = 'bumpers/event/1'
 EVENTS_TOPIC = '/bumpers/events'
 
-# Pipeline topics are latched: a late subscriber still gets the last message (DESIGN.md 3).
+# Pipeline topics are latched: a late subscriber still gets the last message (docs/design.md).
 LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -6,6 +6,7 @@ pipeline: route, plans, schedule, program, execution), shows a progress bar from
 ``/bumpers/status``, prints the result from ``/bumpers/result`` and exits **0 only on
 arrived** (1 another outcome, 2 bad arguments, 3 the goal refused, 4 timeout). ``--launch``
 starts ``bringup`` (all five nodes) with the map and seed first and stops it at the end.
+``--from`` also places a simulated robot there (``/initialpose``) before the goal is sent.
 ``--out DIR`` writes ``result.json``, ``summary.txt`` and ``run.png`` (the map, the planned
 route, the believed path, the true path and the sonar hits) into DIR; the true path comes
 from ``/sim/ground_truth``, which only this plotting client reads.
@@ -91,6 +92,7 @@ def _navigate(args, m, goal, start) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
+    from geometry_msgs.msg import PoseWithCovarianceStamped
     from nav_msgs.msg import Odometry
     from nav_msgs.srv import GetPlan
     from std_msgs.msg import String
@@ -174,6 +176,18 @@ def _navigate(args, m, goal, start) -> int:
         t_spin = time.monotonic() + 1.0
         while time.monotonic() < t_spin:         # take the latched route in first
             rclpy.spin_once(node, timeout_sec=0.1)
+        if start is not None:
+            # a simulated robot is placed at --from first (the simulator's /initialpose)
+            place = node.create_publisher(PoseWithCovarianceStamped, '/initialpose', 10)
+            msg = PoseWithCovarianceStamped()
+            msg.header.frame_id = 'map'
+            msg.pose.pose.position.x, msg.pose.pose.position.y = start.x, start.y
+            set_yaw(msg.pose.pose.orientation, start.yaw)
+            t_place = time.monotonic() + 2.0
+            while place.get_subscription_count() == 0 and time.monotonic() < t_place:
+                rclpy.spin_once(node, timeout_sec=0.1)
+            place.publish(msg)
+            rclpy.spin_once(node, timeout_sec=0.3)
         req = GetPlan.Request()
         if start is not None:
             req.start.header.frame_id = 'map'

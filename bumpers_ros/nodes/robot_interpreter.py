@@ -16,11 +16,15 @@
 One goal runs at a time: a schedule for another goal id while one runs is **refused** (result
 ``refused`` with the reason; the running goal goes on). A schedule for a goal id already
 finished is ignored (latched topics replay). Nothing received can stop the node: a malformed
-message is logged, published on ``/bumpers/events`` and ignored.
+message is logged, published on ``/bumpers/events`` and ignored. When the robot's clock
+jumps back (the simulator restarted) the running goal ends in ``plan_failed``, robot stopped.
+A latched schedule published before this interpreter started (it was restarted) is not run
+(event ``stale_schedule``): that goal may have been driven already; send the goal again.
 """
 
 from collections import deque
 import math
+import time
 from typing import Any, Deque, Dict, Optional, Tuple
 
 from geometry_msgs.msg import Point, PoseStamped
@@ -43,6 +47,7 @@ STATUS_SCHEMA = 'bumpers/status/1'
 RESULT_SCHEMA = 'bumpers/result/1'
 FRAME = 'map'
 MAX_FINISHED = 100
+CLOCK_JUMP = 0.5       # s: counters stamped this much earlier than the last = a restart
 
 
 class TopicRobot:
@@ -109,6 +114,7 @@ class RobotInterpreter(BumpersNode):
         self.finished: Deque[str] = deque(maxlen=MAX_FINISHED)
         self.heads: Deque[Tuple[float, float]] = deque(maxlen=200)
         self.last_stamp: Optional[float] = None
+        self.started_ns = time.time_ns()        # a schedule sent before this is stale
         rate = float(self.get_parameter('status_rate').value)
         self.create_timer(1.0 / max(rate, 0.1), self._publish_status)
         self.get_logger().info(f'ready on map {self.map.name}')
@@ -122,8 +128,17 @@ class RobotInterpreter(BumpersNode):
         while len(self.routes) > 20:
             self.routes.pop(next(iter(self.routes)))
 
-    def _on_schedule(self, msg: String) -> None:
+    def _on_schedule(self, msg: String, info: dict) -> None:
         doc = self.receive(msg, SCHEDULE_SCHEMA, '/bumpers/schedule', ('goal_id',))
+        sent = info.get('source_timestamp') or 0       # ns, the writer's clock
+        if doc is not None and 0 < sent < self.started_ns:
+            # the latched schedule of a goal from before this interpreter started (it was
+            # restarted): that goal may have run already, so it is not driven again
+            goal_id = str(doc.get('goal_id'))[:200]
+            self.finished.append(goal_id)
+            self.event('warn', 'stale_schedule', f'goal {goal_id}: schedule from before '
+                       'start-up not run; send the goal again', goal_id=goal_id)
+            return
         if doc is None:
             return
         goal_id = str(doc.get('goal_id'))[:200]
@@ -174,10 +189,20 @@ class RobotInterpreter(BumpersNode):
         if not all(math.isfinite(v) for v in (enc, steer, head)):
             return
         stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        jumped = self.last_stamp is not None and stamp < self.last_stamp - CLOCK_JUMP
+        previous, self.last_stamp = self.last_stamp, stamp
+        if jumped:
+            self.heads.clear()
         self.heads.append((stamp, head))
-        self.last_stamp = stamp
         ex = self.executor_
         if ex is None or ex.outcome is not None:
+            return
+        if jumped:
+            # the robot restarted (a new simulator run): its counters and clock began again,
+            # so the running program's belief means nothing any more; end the goal
+            ex.fail(f'the robot restarted: its clock went back from {previous:.1f} s to '
+                    f'{stamp:.1f} s and its counters were reset')
+            self._step()
             return
         ex.on_counters(stamp, enc, steer, head)
         self._step()
@@ -219,7 +244,7 @@ class RobotInterpreter(BumpersNode):
         try:
             out = ex.tick()
         except (ArithmeticError, ValueError, TypeError, KeyError, IndexError) as exc:
-            ex._finish('plan_failed', f'interpreter error: {exc!r}')
+            ex.fail(f'interpreter error: {exc!r}')
             out = ex.outcome
             self.event('error', 'interpreter_error', repr(exc), goal_id=self.goal_id)
         if out is not None and self.goal_id not in self.finished:

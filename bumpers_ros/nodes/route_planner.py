@@ -1,4 +1,4 @@
-"""The route_planner node: regions and V-areas at start-up, routes on request (DESIGN.md 3, 6).
+"""The route_planner node: regions and V-areas at start-up, routes on request (docs/route.md).
 
 Services (nav_msgs/srv/GetPlan):
 

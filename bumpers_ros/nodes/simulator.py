@@ -1,8 +1,9 @@
-"""The ``simulator`` node: the PyBullet tricycle behind DESIGN.md section 3's robot topics.
+"""The ``simulator`` node: the PyBullet tricycle behind docs/design.md's robot topics.
 
 In: ``/robot/cmd`` (JointState), ``/robot/ping`` (Empty: one ping), ``/initialpose``.
 Out: ``/robot/joint_states`` (the robot's counters), ``/robot/sonar`` (one Range per ping),
-``/sim/ground_truth`` (Odometry), ``/sim/true_joint_states``, ``/sim/collision``, ``/clock``.
+``/sim/ground_truth`` (Odometry), ``/sim/true_pose`` (PoseStamped in ``map``, for RViz without
+TF), ``/sim/true_joint_states``, ``/sim/collision``, ``/clock``.
 Service: ``/sim/reset`` (Trigger). The simulation steps on a wall timer, ``real_time_factor``
 sim seconds per wall second.
 """
@@ -12,7 +13,7 @@ import sys
 import time
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseWithCovarianceStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock as RclpyClock, ClockType
@@ -142,6 +143,7 @@ class SimulatorNode(BumpersNode):
         self.pub_joints = self.create_publisher(JointState, '/robot/joint_states', SENSOR_QOS)
         self.pub_sonar = self.create_publisher(Range, '/robot/sonar', SENSOR_QOS)
         self.pub_truth = self.create_publisher(Odometry, '/sim/ground_truth', SENSOR_QOS)
+        self.pub_true_pose = self.create_publisher(PoseStamped, '/sim/true_pose', SENSOR_QOS)
         self.pub_true_joints = self.create_publisher(JointState, '/sim/true_joint_states',
                                                      SENSOR_QOS)
         self.pub_collision = self.create_publisher(String, '/sim/collision', EVENTS_QOS)
@@ -284,6 +286,7 @@ class SimulatorNode(BumpersNode):
         od.twist.twist.linear.x = t.speed * math.cos(t.steering)
         od.twist.twist.angular.z = t.yaw_rate
         self.pub_truth.publish(od)
+        self.pub_true_pose.publish(PoseStamped(header=od.header, pose=od.pose.pose))
 
     def _publish_sonar(self, r: SonarReading) -> None:
         msg = Range()

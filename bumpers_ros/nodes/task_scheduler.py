@@ -1,4 +1,4 @@
-"""The ``task_scheduler`` node: scheduling problems in, itineraries out (DESIGN.md 3, 8).
+"""The ``task_scheduler`` node: scheduling problems in, itineraries out (docs/scheduler.md).
 
 * ``/task_scheduler/problem`` (std_msgs/String: a problem document as YAML or JSON text,
   docs/scheduler.md) -> ``/task_scheduler/solution`` (String, JSON ``bumpers/solution/1``:
@@ -46,6 +46,7 @@ PROBLEM_TOPIC = '/task_scheduler/problem'
 PLANS_TOPIC = '/bumpers/plans'
 MAX_GOAL_ID = 200                # characters of a goal id
 WORKER_RSS_LIMIT = 256 * 2 ** 20  # a worker that grew beyond this is replaced after its solve
+SEARCH_SHARE = 0.9     # of time_limit the search itself may take (its own budget)
 POLL_PERIOD = 0.05               # s between looks at the worker
 # name: (type, low, low allowed, high); every parameter is checked when set (issue 7, item 8)
 PARAMETERS = {'improve': (bool, None, None, None), 'propagate': (bool, None, None, None),
@@ -235,6 +236,10 @@ class TaskScheduler(BumpersNode):
         job = self._pending.popleft()
         job.started = time.monotonic()
         job.time_limit = float(self._param('time_limit'))
+        if job.time_limit > 0:
+            # the search stops itself a little before the node would end the worker, and
+            # answers with its best schedule so far (stats.status budget_exhausted)
+            job.work['options']['time_limit'] = SEARCH_SHARE * job.time_limit
         self._running = job
         try:
             self._worker.send(job)

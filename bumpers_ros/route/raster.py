@@ -70,7 +70,7 @@ class Line:
         return np.min([segment_distance(px, py, a, b) for a, b in self.solid], axis=0)
 
     def as_dict(self) -> dict:
-        """Return the payload form: wall id, edge ids and geometry (DESIGN.md section 6).
+        """Return the payload form: wall id, edge ids and geometry (docs/route.md).
 
         A line with doors also lists them (``doors``: [[x, y], [x, y]] gap ends, in order
         from ``geometry[0]``).

@@ -1,4 +1,4 @@
-"""Route segments: stretches of one feedback type with what the instantiator needs (DESIGN 6).
+"""Route segments: stretches of one feedback type with what the instantiator needs (docs/route.md).
 
 The route is sampled every raster cell; each sample takes the type of its V-region and the
 line of its V-area (in 1F: its hallway's pair of lines, whose two walls the sonar cannot tell

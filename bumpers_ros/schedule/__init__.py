@@ -1,4 +1,4 @@
-"""The domain-independent task scheduler of seed chapters 3 and 4 (DESIGN.md section 8).
+"""The domain-independent task scheduler of seed chapters 3 and 4 (docs/scheduler.md).
 
 ``load_problem(path)`` / ``parse_problem(doc)`` read a problem; ``solve(problem)`` returns a
 :class:`Result` whose ``to_json()`` is the ``schedule --json`` document.

@@ -8,10 +8,11 @@ weights). Exit status: 0 solved, 1 infeasible (the reason is printed), 2 malform
 
 import argparse
 import json
+import math
 import sys
 from typing import List, Optional
 
-from bumpers_ros.schedule.problem import load_problem, ProblemError
+from bumpers_ros.schedule.problem import load_problem, ProblemError, STRATEGIES
 from bumpers_ros.schedule.solver import solve
 
 
@@ -39,8 +40,14 @@ def _main(argv: Optional[List[str]] = None) -> int:
                         help='skip the 2-opt / Or-opt phase of workstation problems')
     parser.add_argument('--no-propagate', action='store_true',
                         help='skip temporal constraint propagation (section 7.2.1)')
-    parser.add_argument('--strategy', choices=('depth', 'best'),
-                        help="front order: 'depth' (default) or pure best-first 'best'")
+    parser.add_argument('--strategy', choices=STRATEGIES,
+                        help="front order: 'best' (default, best-first on the ETT, 4.2.1), "
+                             "'depth' (deepest first) or 'score' (Figure 6.1 score)")
+    parser.add_argument('--time-limit', type=float, metavar='S',
+                        help='stop the search after S seconds with the best schedule so far '
+                             '(stats.status budget_exhausted)')
+    parser.add_argument('--quiet', action='store_true',
+                        help='no progress lines on stderr (printed every 2 s of search)')
     parser.add_argument('--no-optimize', action='store_true',
                         help='stop at the first complete schedule')
     parser.add_argument('--no-loops', action='store_true',
@@ -62,9 +69,20 @@ def _main(argv: Optional[List[str]] = None) -> int:
         options['optimize'] = False
     if args.no_loops:
         options['loops'] = False
+    if args.time_limit is not None:
+        if not (args.time_limit > 0 and math.isfinite(args.time_limit)):
+            print(f'error: --time-limit: must be a positive number of seconds, got '
+                  f'{args.time_limit:g}', file=sys.stderr)
+            return 2
+        options['time_limit'] = args.time_limit
     out = sys.stderr if args.json else sys.stdout
     trace = (lambda line: print(line, file=out)) if args.trace else None
-    result = solve(problem, trace=trace, **options)
+    progress = None if args.quiet else _progress
+    result = solve(problem, trace=trace, progress=progress, **options)
+    if result.stats.get('status') == 'budget_exhausted':
+        print(f'{problem.name}: budget exhausted after {result.stats.get("prefixes_expanded")} '
+              f'prefixes; ' + ('best schedule so far' if result.feasible else 'no schedule'),
+              file=sys.stderr)
     if args.json:
         print(json.dumps(result.to_json(), indent=2))
     else:
@@ -74,6 +92,14 @@ def _main(argv: Optional[List[str]] = None) -> int:
             print(f'{problem.name}: {result.reason}', file=sys.stderr)
         return 1
     return 0
+
+
+def _progress(report: dict) -> None:
+    """One progress line on stderr: elapsed time, prefixes, depth reached, best finish."""
+    best = report.get('best_finish')
+    print(f'schedule: {report["elapsed"]:.0f} s, {report["prefixes_expanded"]} prefixes, '
+          f'deepest {report["deepest"]}/{report["tasks"]} tasks, best finish '
+          f'{"-" if best is None else format(best, "g")}', file=sys.stderr, flush=True)
 
 
 if __name__ == '__main__':

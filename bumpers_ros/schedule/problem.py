@@ -32,7 +32,9 @@ TASK_KEYS = ('name', 'duration', 'may_start', 'deadline', 'windows', 'utility', 
              'repeat', 'note')
 OPTION_KEYS = ('improve', 'propagate', 'front', 'bushiness', 'backup', 'backup_factor',
                'thin', 'max_expansions', 'weights', 'strategy', 'optimize',
-               'optimize_expansions', 'loops')
+               'optimize_expansions', 'loops', 'time_limit')
+STRATEGIES = ('best', 'depth', 'score')     # search.STRATEGIES (front orders, section 4.2.1)
+MAX_TIME_LIMIT = 1e6            # s
 BOOL_KEYS = ('improve', 'propagate', 'optimize', 'loops')
 LIMIT_KEYS = ('front', 'bushiness', 'backup', 'backup_factor', 'thin', 'max_expansions',
               'optimize_expansions')
@@ -226,9 +228,17 @@ def check_options(opts: Mapping) -> Dict[str, Any]:
                                  f'{_shown(value)}')
             out[key] = int(value)
         elif key == 'strategy':
-            if value not in ('depth', 'best'):
-                raise ValueError(f"strategy: must be 'depth' or 'best', got {_shown(value)}")
+            if value not in STRATEGIES:
+                raise ValueError(f"strategy: must be 'depth' or 'best' (or 'score'), got "
+                                 f'{_shown(value)}')
             out[key] = value
+        elif key == 'time_limit':
+            ok = value is None or (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                   and math.isfinite(value) and 0 < value <= MAX_TIME_LIMIT)
+            if not ok:
+                raise ValueError(f'time_limit: must be a number of seconds in (0, '
+                                 f'{MAX_TIME_LIMIT:g}], got {_shown(value)}')
+            out[key] = None if value is None else float(value)
         else:                                   # weights
             names = [f for f in Weights.__dataclass_fields__]
             if not isinstance(value, Mapping):

@@ -27,6 +27,7 @@ class Weights:
     waste_time: float = 8.0
     ett: float = 10.0            # Figure 6.1's (* 10 prefix-time-to-finish)
     ett_trend: float = 2.0       # 4.7.1: an ETT that keeps falling was pessimistic
+    deadline_horizon: float = 0.0   # approaching-deadline horizon in sampled steps (0: 3 x w)
 
     def as_dict(self) -> Dict[str, float]:
         """Return the weights by name (for traces and statistics)."""
@@ -56,6 +57,7 @@ class Features:
     domain: float                 # domain-specific score
     ett: float                    # estimated total time of the extended prefix
     ett_trend: float              # parent's ETT minus this one (> 0: falling)
+    step: float = math.nan        # the sampled mean delay of a ready task (4.7.1)
 
 
 def expansion_score(f: Features, w: Weights) -> float:
@@ -68,19 +70,36 @@ def expansion_score(f: Features, w: Weights) -> float:
     score -= w.rtt * f.rtt
     if f.prerequisite_delay > f.state_delay:
         score += w.waste_time * 2.0 * (f.state_delay - f.prerequisite_delay)
+    full = 3.0 * w.approaching_deadline ** 2
     if math.isfinite(f.deadline):
         slack = f.deadline - f.state_delay
+        horizon = approaching_horizon(f, w)
         if abs(slack) <= EPS:
             score += DELAY_DEADLINE_SCORE
-        elif 3.0 * w.approaching_deadline > slack:
-            score += w.approaching_deadline * (f.state_delay - f.deadline)
+        elif horizon > slack:
+            score += w.approaching_deadline * (horizon - slack) - full
         else:
-            score -= 3.0 * w.approaching_deadline ** 2
+            score -= full
     else:
-        score -= 3.0 * w.approaching_deadline ** 2
+        score -= full
     score -= w.ett * f.ett
     score += w.ett_trend * f.ett_trend
     return score
+
+
+def approaching_horizon(f: Features, w: Weights) -> float:
+    """Slack below which a deadline counts as approaching (Figure 6.1's ``3 x factor``).
+
+    Figure 6.1 compares the slack with 3 x the factor in time units, which only suits the
+    seed's time scale: on section 6.2's workstations (legs of ~50 units) every deadline within
+    42 units is "approaching" and the rating follows the deadlines instead of the map. The
+    horizon is therefore ``deadline_horizon`` sampled steps, scaled as the factor moves off its
+    initial 14 (so the critics of Table 4.1 still widen it); ``deadline_horizon = 0`` gives
+    the figure's fixed horizon.
+    """
+    if w.deadline_horizon <= 0.0 or not math.isfinite(f.step) or f.step <= EPS:
+        return 3.0 * w.approaching_deadline
+    return w.deadline_horizon * f.step * w.approaching_deadline / 14.0
 
 
 def estimated_total_time(end: float, start: float, done: int, remaining: int,

@@ -5,8 +5,11 @@ extensions on the front and puts the others, and anything the front overflows, o
 queue of bounded size that the search falls back on when the front runs dry. The SDA gives
 the ready tasks with their numbers; thinning keeps the tasks with dependents, the two
 nearest deadlines, the two smallest state transitions and the two least slacks; critics
-(section 4.7.3) prune and re-weight. Domain-independent: all state questions go to the
-state objects through the problem's domain.
+(section 4.7.3) prune and re-weight. The front is ordered by the prefix rating (the ETT of
+4.7.1), the search keeps to its favourite daughter unless the ETT says otherwise, a pairwise
+window check refuses problems no order can meet, and time / expansion budgets end with the
+best schedule so far (docs/scheduler.md, "The search"). Domain-independent: all state
+questions go to the state objects through the problem's domain.
 """
 
 from dataclasses import dataclass, field
@@ -23,6 +26,14 @@ from bumpers_ros.schedule.sda import SDA
 
 INF = math.inf
 EPS = 1e-6
+STRATEGIES = ('best', 'depth', 'score')
+PROGRESS_AFTER = 2.0      # s of search before the first progress report
+PROGRESS_EVERY = 2.0      # s between progress reports
+PAIR_MAX = 3000           # tasks above which the pairwise check (N^2 travel) is skipped
+PAIR_ROUNDS = 50          # rounds of pairwise window propagation at most
+DIVES = 3                 # prefixes a budget's greedy completion starts from
+TIE = 1e-6                # weight of the Figure 6.1 expansion score in the best-first key
+DELAYED = 1e9             # score penalty of a sibling the delay-deadline critic sets aside
 
 
 @dataclass
@@ -35,10 +46,17 @@ class SearchOptions:
     backup_factor: int = 8
     thin: int = 2                        # per thinning criterion (section 4.2.2)
     max_expansions: Optional[int] = None  # 20 N + 200
-    strategy: str = 'depth'              # 'depth': deepest prefix first; 'best': best score
+    strategy: Optional[str] = None       # STRATEGIES (Searcher.select); None: best, loops depth
     optimize: Optional[bool] = None      # keep searching for a shorter schedule (N <= 40)
     optimize_expansions: Optional[int] = None   # 100 N + 500 in all when optimizing
     weights: Weights = field(default_factory=Weights)
+    ett_bound: bool = True               # the ETT is never below the SDA's lower bound
+    transpositions: bool = True          # drop a prefix whose state another reached sooner
+    time_limit: Optional[float] = None   # s (wall clock); then the best so far
+    pair_check: bool = True              # refuse pairs of tasks no order can fit (4.4)
+    commitment: float = 0.03             # best: keep to the favourite within 3 % of ETT ...
+    commitment_calm: float = 0.3         # ... 30 % until a deadline critic has fired
+    progress: Optional[Callable[[Dict[str, object]], None]] = None   # called every 2 s
 
     def limits(self, n: int) -> Tuple[int, int, int, int]:
         """(front, bushiness, backup, max_expansions) for a problem of n tasks."""
@@ -132,6 +150,13 @@ class Searcher:
         self.sampled = 0.0
         self.thinned = 0                  # ready tasks dropped by thinning (section 4.2.2)
         self.condenser = None
+        self.alt_groups = self._alternative_groups()
+        self.status = 'feasible'              # or 'budget_exhausted' (run)
+        # Loop condensation (chapter 5) extends the prefix it condensed: depth-first there.
+        self.strategy = options.strategy or ('depth' if sda.loops else 'best')
+        self.seen = {} if options.transpositions and not sda.loops else None
+        self.timed = {sda.index[po.prerequisite] for po in sda.pos
+                      if po.delay > EPS or math.isfinite(po.deadline)}
         self.noop = {j for lp in sda.loops.loops if lp.cycle
                      for j in [sda.index[lp.cycle]]} if sda.loops else set()
         self.fast = (not sda.pos and not any(sda.conditionals) and not sda.loops
@@ -144,6 +169,32 @@ class Searcher:
             self.v_open = numpy.array([t.window.opens for t in self.tasks], dtype=float)
             self.v_due = numpy.array([t.window.deadline for t in self.tasks], dtype=float)
             self.v_dur = numpy.array(self.dur_lo, dtype=float)
+
+    def _alternative_groups(self) -> List[Tuple[frozenset, int]]:
+        """Return the sets of alternative plans (4.5): (member tasks, shortest plan's size).
+
+        A task of one plan makes the other plans' tasks evaporate; the tasks linked that way
+        form one set, and a task's plan is the set less what it makes evaporate. Disjoint
+        sets, so the remaining-task estimate subtracts each set once (4.7.1).
+        """
+        others: Dict[int, frozenset] = {}
+        for j, conds in enumerate(self.sda.conditionals):
+            for c in conds:
+                if c.origin == 'alternative':
+                    others[j] = others.get(j, frozenset()) | frozenset(
+                        self.sda.index[n] for n in c.make_evaporate)
+        group: Dict[int, frozenset] = {}
+        for j, out in others.items():
+            members = out | {j}
+            for k in list(members):
+                members |= group.get(k, frozenset())
+            for k in members:
+                group[k] = members
+        found = []
+        for members in {id(m): m for m in group.values()}.values():
+            plans = {members - others[j] for j in members if j in others}
+            found.append((members, min(len(p) for p in plans)))
+        return found
 
     # --- the SDA's view of one prefix ---------------------------------------------------
 
@@ -195,7 +246,15 @@ class Searcher:
         if not out:
             return [], ('resource', 'no legal state transition into any ready task '
                         f'({", ".join(blocked[:5])})')
-        self.sampled = sum(c.end - now for c in out) / len(out)
+        if self.options.ett_bound:    # waits overlap: the bound accounts for them (4.7.1)
+            lower = [c.transition.lower for c in out]
+            if prefix.world.restrictions:     # a restriction's wait is one wait, not a step
+                opt = self.domain.optimistic_delays(prefix.world,
+                                                    [self.tasks[c.task] for c in out])
+                lower = [min(a, b) for a, b in zip(lower, opt)]
+            self.sampled = sum(d + self.dur_lo[c.task] for d, c in zip(lower, out)) / len(out)
+        else:
+            self.sampled = sum(c.end - now for c in out) / len(out)
         return self.thin(out, now), None
 
     def _ready_fast(self, prefix: Prefix) -> Tuple[List[Candidate], Optional[Tuple[str, str]]]:
@@ -215,7 +274,8 @@ class Searcher:
             return [], ('impending-deadline',
                         f'{self.tasks[j].name} cannot be done by its deadline '
                         f'{self.v_due[j]:g} (earliest {float(end[np.argmax(late)]):g})')
-        self.sampled = float(np.mean(end - now))
+        self.sampled = float(np.mean(delay + self.v_dur[idx]) if self.options.ett_bound
+                             else np.mean(end - now))
         k = self.options.thin
         picks: Dict[int, List[str]] = {}
         if len(idx) == 1:
@@ -433,29 +493,81 @@ class Searcher:
             others = [t for t in tasks[:k] + tasks[k + 1:] if t.index not in self.noop]
             c.rtt = c.transition.lower + self.domain.tour_time(c.child.world, c.end, others)
 
+    def remaining_estimate(self, prefix: Prefix) -> int:
+        """Count the tasks still to do, an undecided set of alternatives as its shortest plan.
+
+        Section 4.7.1: exclusive disjunct task sets make the count uncertain.
+        """
+        remaining = len(prefix.pending)
+        if self.alt_groups:
+            pending = set(prefix.pending)
+            for members, shortest in self.alt_groups:
+                if members <= pending:
+                    remaining -= len(members) - shortest
+        return remaining
+
     def rate(self, prefix: Prefix, c: Candidate, sampled: float) -> None:
         """Attach Features and the Figure 6.1 score to the candidate's child."""
         child = c.child
-        remaining = len(child.pending)
+        remaining = self.remaining_estimate(child)
         ett = estimated_total_time(child.now, self.t0, child.done, remaining, sampled)
+        if self.options.ett_bound:
+            ett = max(ett, child.bound)
         parent_ett = prefix.features.ett if prefix.features else ett
         waste = max(0.0, c.prereq_delay - c.transition.lower)
         deadline = c.due - prefix.now - self.dur_lo[c.task] - waste
         child.features = Features(c.prereq_delay, c.transition.lower, deadline, c.rtt,
                                   self.sda.dependents[c.task],
                                   self.domain.score(prefix.world, self.tasks[c.task]),
-                                  ett, parent_ett - ett)
+                                  ett, parent_ett - ett, sampled)
         child.score = expansion_score(child.features, self.weights)
 
     def select(self, p: Prefix) -> float:
         """Return the key of the front's order (higher first).
 
-        ``depth``: the deepest prefix first, the rating breaking ties (the search keeps to
-        its first intuition, 4.2.1); ``best``: the rating alone.
+        ``best`` (section 4.2.1): the prefix rating of 4.7.1, the ETT (never below the SDA's
+        lower bound) corrected by its trend, with the expansion rating of Figure 6.1 only
+        breaking ties; ``depth``: the deepest prefix first, the Figure 6.1 score breaking
+        ties (greedy, backtracks only at dead ends); ``score``: the Figure 6.1 score alone.
         """
-        if self.options.strategy == 'depth':
+        strategy = self.strategy
+        if strategy == 'depth':
             return p.done * 1e9 + p.score
-        return p.score
+        if strategy == 'score' or p.features is None:
+            return p.score
+        w = self.weights
+        rating = -w.ett * p.features.ett + w.ett_trend * p.features.ett_trend
+        key = rating + TIE * (p.score - rating)
+        return key - 1e12 if p.score < -0.5 * DELAYED else key     # delay-deadline critic
+
+    def commitment(self) -> float:
+        """ETT margin within which the search keeps to its favourite daughter (4.2.1).
+
+        Wide (``commitment_calm``) until a deadline or impending-deadline critic fires, then
+        ``commitment``: where deadlines bite, the front's ratings count for more.
+        """
+        f = self.board.fired
+        if f.get('deadline', 0) + f.get('impending-deadline', 0) == 0:
+            return self.options.commitment_calm
+        return self.options.commitment
+
+    def _transposed(self, p: Prefix) -> bool:
+        """Tell whether another prefix reached the same state no later; remember this one if not.
+
+        Same state: the same tasks done and evaporated, POs on, world and restrictions; no later
+        means its time and the ends of tasks with timed POs are no later.
+        """
+        st = p.sda
+        key = hash((frozenset(st.finished), st.evaporated, st.active,     # 64 bits: memory
+                    repr(sorted(p.world.values.items(), key=lambda kv: kv[0])),
+                    repr(p.world.restrictions)))
+        ends = tuple(v for j, v in sorted(st.finished.items()) if j in self.timed)
+        old = self.seen.get(key)
+        if old is not None and old[0] <= p.now + EPS and \
+                all(a <= b + EPS for a, b in zip(old[1], ends)):
+            return True
+        self.seen[key] = (p.now, ends)
+        return False
 
     def _fail(self, name: str, prefix: Optional[Prefix] = None) -> None:
         self.failures[name] = self.failures.get(name, 0) + 1
@@ -489,6 +601,9 @@ class Searcher:
         bad = self.dead_end(root)
         if bad:
             return self._outcome(None, f'infeasible: {bad[1]}', stats, cpu0)
+        clash = self.pair_conflict(root) if self.options.pair_check else None
+        if clash:
+            return self._outcome(None, f'infeasible: {clash}', stats, cpu0)
         front: List[Prefix] = [root]
         backup: List[Tuple[float, int, Prefix]] = []      # min-heap on (score, serial)
         last = None
@@ -498,6 +613,11 @@ class Searcher:
             optimize = n <= 40 and bool(sda.pos or any(sda.conditionals)) and not sda.loops
         extra = self.options.optimize_expansions or 100 * n + 500
         best_done: Optional[Prefix] = None
+        limit, progress = self.options.time_limit, self.options.progress
+        clock0 = _time.monotonic()
+        next_report = clock0 + PROGRESS_AFTER
+        exhausted = False
+        favourite: Optional[Prefix] = None
         stats['pruned'] = 0
         stats['solutions'] = 0
         stats['backup_used'] = 0
@@ -515,8 +635,28 @@ class Searcher:
                 break
             if best_done is None and stats['prefixes_expanded'] >= budget:
                 reason = f'infeasible: search budget of {budget} expansions exhausted'
+                exhausted = True
                 break
+            wall = _time.monotonic()
+            if limit is not None and wall - clock0 >= limit:
+                reason = f'infeasible: time limit of {limit:g} s reached'
+                exhausted = True
+                break
+            if progress is not None and wall >= next_report:
+                next_report = wall + PROGRESS_EVERY
+                progress({'elapsed': round(wall - clock0, 3),
+                          'prefixes_expanded': stats['prefixes_expanded'],
+                          'front': len(front), 'backup': len(backup),
+                          'deepest': max((p.done for p in front), default=0), 'tasks': n,
+                          'best_finish': None if best_done is None else best_done.now})
             k = max(range(len(front)), key=lambda i: (self.select(front[i]), -front[i].serial))
+            if favourite is not None and self.strategy == 'best' and front[k] is not favourite:
+                # 4.2.1: keep to the first intuition (the best-rated daughter) unless another
+                # prefix's ETT is markedly better
+                f = next((i for i, p in enumerate(front) if p is favourite), None)
+                if f is not None and favourite.features.ett <= \
+                        front[k].features.ett * (1.0 + self.commitment()) + EPS:
+                    k = f
             if best_done is not None and front[k].bound >= best_done.now - EPS:
                 front.pop(k)
                 stats['pruned'] += 1
@@ -556,8 +696,10 @@ class Searcher:
                 for p in front:
                     if p.features:
                         p.score = expansion_score(p.features, self.weights)
-                backup = [(expansion_score(p.features, self.weights) if p.features else s,
-                           serial, p) for s, serial, p in backup]
+                for _, _, p in backup:
+                    if p.features:
+                        p.score = expansion_score(p.features, self.weights)
+                backup = [(self.select(p), serial, p) for _, serial, p in backup]
                 heapq.heapify(backup)
                 self._say('\n'.join(self.weights.lines()))
             stats['prefixes_generated'] += len(children)
@@ -575,25 +717,114 @@ class Searcher:
                 children = [c for c in children if c.pending]
             if best_done is not None:
                 children = [c for c in children if c.bound < best_done.now - EPS]
+            if self.seen is not None:
+                fresh = [c for c in children if not self._transposed(c)]
+                stats['transpositions'] = stats.get('transpositions', 0) + \
+                    len(children) - len(fresh)
+                children = fresh
             children.sort(key=lambda p: (-p.score, p.serial))
+            favourite = children[0] if children and children[0].score > -0.5 * DELAYED \
+                else None
             keep, spill = children[:bush], children[bush:]
             front.extend(keep)
             if len(front) > front_max:
-                front.sort(key=lambda p: (-p.score, p.serial))
+                front.sort(key=lambda p: (p is not favourite, -self.select(p), p.serial))
                 spill.extend(front[front_max:])
                 stats['front_overflow'] += len(front) - front_max
                 del front[front_max:]
             for p in spill:
-                heapq.heappush(backup, (p.score, p.serial, p))
+                heapq.heappush(backup, (self.select(p), p.serial, p))
             while len(backup) > backup_max:
                 heapq.heappop(backup)
                 stats['dropped'] += 1
+        if exhausted:                  # best so far: the schedule found, or a greedy dive
+            self.status = 'budget_exhausted'
+            if best_done is None:
+                starts = front + [p for _, _, p in backup]
+                grace = None if limit is None else clock0 + 1.5 * limit + 1.0
+                best_done = self._dive(starts, stats, grace)
         if best_done is not None:
             return self._outcome(best_done, '', stats, cpu0)
         if self.failures:
             worst = sorted(self.failures.items(), key=lambda kv: -kv[1])[:3]
             reason += ' (most failed: ' + ', '.join(f'{k} x{v}' for k, v in worst) + ')'
         return self._outcome(None, reason, stats, cpu0)
+
+    def pair_conflict(self, root: Prefix) -> Optional[str]:
+        """Window propagation over pairs of tasks (4.4): prove infeasibility before the search.
+
+        For problems where every task must be done (no POs, alternatives or loops) and the
+        domain gives travel vectors (metric: shortest paths): if i done at its earliest and
+        then the trip to j misses j's deadline, j must precede i, so i cannot end before j's
+        earliest end plus the trip back. Earliest ends are raised to a fixpoint; a pair that
+        fits in neither order, or a task pushed past its deadline, refutes the problem.
+        O(N^2) numpy per round.
+        """
+        sda, domain = self.sda, self.domain
+        if sda.pos or any(sda.conditionals) or sda.loops or \
+                not 2 <= len(self.tasks) <= PAIR_MAX or \
+                not hasattr(domain, 'vector_delays') or domain.initial_world.restrictions:
+            return None
+        import numpy as np
+        n, tasks = len(self.tasks), self.tasks
+        idx = np.arange(n, dtype=np.int64)
+        world0 = root.world
+        direct = domain.vector_delays(world0, idx, optimistic=True)
+        dur = np.array(self.dur_lo, dtype=float)
+        opens = np.array([t.window.opens for t in tasks], dtype=float)
+        due = np.array([t.window.deadline for t in tasks], dtype=float)
+        first = [t.window.earliest_start(root.now + float(d), t.duration.lower)
+                 for t, d in zip(tasks, direct)]
+        if any(f is None for f in first):
+            return None                   # the root's own check reports that task
+        end = np.array(first, dtype=float) + dur
+        travel = np.stack([domain.vector_delays(t.state.update(world0, 0.0, 0.0, None, domain),
+                                                idx, optimistic=True) for t in tasks])
+        for _ in range(PAIR_ROUNDS):
+            late = np.maximum(end[:, None] + travel, opens[None, :]) + dur[None, :] \
+                > due[None, :] + EPS                  # late[i, j]: i before j misses j
+            np.fill_diagonal(late, False)
+            both = np.argwhere(late & late.T)
+            if len(both):
+                i, j = (int(v) for v in both[0])
+                return (f'{tasks[i].name} and {tasks[j].name} cannot both be done: after '
+                        f'{tasks[i].name} (done {end[i]:g} at the earliest) {tasks[j].name} '
+                        f'misses {due[j]:g}, and after {tasks[j].name} (done {end[j]:g}) '
+                        f'{tasks[i].name} misses {due[i]:g}')
+            # late[i, j]: j comes before i, so i starts after j's end and the trip j -> i
+            before = np.where(late, end[None, :] + travel.T, -INF).max(axis=1)
+            moved = np.nonzero(before + dur > end + EPS)[0]
+            if not len(moved):
+                return None
+            for i in moved:
+                start = tasks[i].window.earliest_start(float(before[i]), float(dur[i]))
+                if start is None:
+                    return (f'{tasks[i].name} cannot be done inside its window: the tasks that '
+                            f'must precede it end {before[i]:g} at the earliest (deadline '
+                            f'{due[i]:g})')
+                end[i] = start + dur[i]
+        return None
+
+    def _dive(self, starts: List[Prefix], stats: Dict[str, object],
+              until: Optional[float]) -> Optional[Prefix]:
+        """Complete the best prefixes left greedily, no backtracking (a budget's answer)."""
+        starts = sorted(starts, key=lambda p: (-self.select(p), p.serial))[:DIVES]
+        for prefix in starts:
+            while prefix is not None and prefix.pending:
+                if until is not None and _time.monotonic() > until:
+                    return None
+                if self.condenser is not None:
+                    prefix = self.condenser.check(prefix)
+                    if not prefix.pending:
+                        break
+                children, critic = self.expand(prefix)
+                stats['dive_expansions'] = stats.get('dive_expansions', 0) + 1
+                prefix = max(children, key=lambda p: (self.select(p), -p.serial),
+                             default=None)
+            if prefix is not None:
+                self._say(f'Budget exhausted: greedy completion finishing at {prefix.now:g}')
+                return prefix
+        return None
 
     def expand(self, prefix: Prefix) -> Tuple[List[Prefix], Optional[Tuple[str, str, str]]]:
         """Return the feasible, rated daughters of a prefix, or a dead end.
@@ -644,7 +875,7 @@ class Searcher:
             self.board.fire('delay-deadline')
             for c in live:
                 if c not in urgent:
-                    c.child.score -= 1e9          # kept for the backup queue only
+                    c.child.score -= DELAYED      # kept for the backup queue only
         return children, None
 
     def _potential_deadline(self, cands: List[Candidate]) -> List[Candidate]:
@@ -731,4 +962,8 @@ class Searcher:
         stats['thinned'] = self.thinned
         stats['final_weights'] = self.weights.as_dict()
         stats['cpu_time'] = round(_time.process_time() - cpu0, 6)
+        stats['strategy'] = self.strategy
+        status = self.status
+        stats['status'] = status if prefix is not None or status == 'budget_exhausted' \
+            else 'infeasible'
         return SearchOutcome(prefix, reason, stats)

@@ -12,20 +12,22 @@ from bumpers_ros.schedule.problem import Problem
 from bumpers_ros.schedule.propagation import InconsistentConstraints, propagate
 from bumpers_ros.schedule.rating import Weights
 from bumpers_ros.schedule.sda import CycleError, SDA
-from bumpers_ros.schedule.search import Searcher, SearchOptions
+from bumpers_ros.schedule.search import Searcher, SearchOptions, STRATEGIES
 
 PROPAGATE_MAX_TASKS = 300
 OPTIONS = ('improve', 'propagate', 'front', 'bushiness', 'backup', 'backup_factor', 'thin',
            'max_expansions', 'weights', 'strategy', 'optimize', 'optimize_expansions',
-           'loops')
+           'loops', 'time_limit')
 
 
 def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
-          **options) -> Result:
+          progress: Optional[Callable[[dict], None]] = None, **options) -> Result:
     """Schedule a problem; options override the file's ``options`` (docs/scheduler.md).
 
     Options: improve (bool), propagate (bool), front, bushiness, backup, backup_factor,
-    thin, max_expansions, weights (mapping of Table 6.2 factors).
+    thin, max_expansions, weights (mapping of Table 6.2 factors), strategy (best, depth,
+    score), optimize, optimize_expansions, loops, time_limit (s: then the best so far and
+    ``stats.status = 'budget_exhausted'``). ``progress`` gets a dict every 2 s of search.
     """
     cpu0 = _time.process_time()
     opts = {**problem.options, **options}
@@ -37,11 +39,17 @@ def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
         front=opts.get('front'), bushiness=opts.get('bushiness'), backup=opts.get('backup'),
         backup_factor=opts.get('backup_factor', 8), thin=opts.get('thin', 2),
         max_expansions=opts.get('max_expansions'), weights=weights,
-        strategy=opts.get('strategy', 'depth'), optimize=opts.get('optimize'),
-        optimize_expansions=opts.get('optimize_expansions'))
-    if search_opts.strategy not in ('depth', 'best'):
-        raise TypeError(f"solve: strategy must be 'depth' or 'best', got "
+        strategy=opts.get('strategy'), optimize=opts.get('optimize'),
+        optimize_expansions=opts.get('optimize_expansions'),
+        time_limit=opts.get('time_limit'), progress=progress)
+    if search_opts.strategy not in STRATEGIES + (None,):
+        raise TypeError(f'solve: strategy must be one of {", ".join(STRATEGIES)}, got '
                         f'{search_opts.strategy!r}')
+    limit = search_opts.time_limit
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float))
+                              or not limit > 0 or not math.isfinite(limit)):
+        raise TypeError(f'solve: time_limit must be a positive number of seconds, got '
+                        f'{limit!r}')
     tasks, pos = [dataclasses.replace(t) for t in problem.tasks], list(problem.pos)
     extra_stats = {}
     sda = SDA(tasks, pos, problem.conditionals, problem.loops)
@@ -150,6 +158,7 @@ def _improve(searcher: Searcher, problem: Problem, final):
 def _refused(problem: Problem, reason: str, cpu0: float) -> Result:
     return Result(problem.name, False, reason=reason,
                   stats={'prefixes_expanded': 0, 'backtracks': 0, 'critics_fired': {},
+                         'status': 'infeasible',
                          'cpu_time': round(_time.process_time() - cpu0, 6)})
 
 

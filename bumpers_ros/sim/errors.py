@@ -1,4 +1,4 @@
-"""The robot's sources of error (seed section 2.2.1, DESIGN.md section 5), one model each.
+"""The robot's sources of error (seed section 2.2.1, docs/simulator.md), one model each.
 
 Every model is plain Python over a :class:`RobotModel` and draws only from the generator it
 is handed, so one seeded ``numpy.random.Generator`` reproduces a whole run.

@@ -1,4 +1,4 @@
-"""Every number the simulator takes from ``config/robot.yaml``, checked once (DESIGN.md 5).
+"""Every number the simulator takes from ``config/robot.yaml``, checked once (docs/simulator.md).
 
 The robot file is read through :class:`RobotConfig`; this module turns it into plain
 dataclasses of SI values so the error models never parse YAML, and a bad entry is refused

@@ -1,4 +1,4 @@
-"""Where the robot may be placed in the true world: the building's free space (DESIGN.md 5).
+"""Where the robot may be placed in the true world: the building's free space (docs/simulator.md).
 
 The building is the union of the faces the walls enclose (shapely ``polygonize`` of every wall
 side); a pose is placeable when its point lies in the building, is not inside a closed wall

@@ -1,4 +1,4 @@
-"""The stepped simulation: commands in; counters, sonar readings and the truth out (DESIGN.md 5).
+"""The stepped simulation: commands in; counters, sonar readings and the truth out.
 
 It combines the tricycle kinematics, the error models of section 2.2.1 and the PyBullet world
 at a fixed sim-time step. Every random draw comes from one ``numpy`` generator seeded by

@@ -1,4 +1,4 @@
-"""Kinematic tricycle: one front wheel drives and steers (DESIGN.md section 5).
+"""Kinematic tricycle: one front wheel drives and steers (docs/simulator.md).
 
 The kinematics of ros2_controllers' ``tricycle_controller``: the rear-axle midpoint moves
 x' = v cos(alpha) cos(theta), y' = v cos(alpha) sin(theta), theta' = v sin(alpha) / L, where v is

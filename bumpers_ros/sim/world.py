@@ -1,4 +1,4 @@
-"""The PyBullet side of the simulator: walls, robot body, sonar fan and contact (DESIGN.md 5).
+"""The PyBullet side of the simulator: walls, robot body, sonar fan and contact.
 
 Each straight wall side becomes a static box, taller than the sonar, whose face lies on the
 map's line (closed walls put the box inside the polygon; open walls centre it on the line,

@@ -1,4 +1,4 @@
-"""The map model (DESIGN.md section 4) and the robot description shared by every module."""
+"""The map model (docs/maps.md) and the robot description shared by every module."""
 
 from bumpers_ros.world.map import (Edge, Floor, load_map, Map, MapError, parse_map, Pose2D,
                                    UncertainGroup, Wall)

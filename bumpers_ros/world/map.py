@@ -1,4 +1,4 @@
-"""The map model: walls, places, floor patches and uncertain groups (DESIGN.md section 4).
+"""The map model: walls, places, floor patches and uncertain groups (docs/maps.md).
 
 A map is the robot's belief about the building (seed sections 2.2.2, 2.3): walls are
 polylines or polygons whose every side is explicit; ``uncertain`` groups say that part of
@@ -176,7 +176,7 @@ class Map:
         return dx, dy
 
     def with_amounts(self, amounts: Mapping[str, float]) -> 'Map':
-        """Return the world with each uncertain group moved by its amount (DESIGN.md section 4).
+        """Return the world with each uncertain group moved by its amount (docs/maps.md).
 
         Walls crossing a group's border stretch, walls inside it translate, places move.
         """
@@ -256,7 +256,7 @@ def load_map(path, amounts: Optional[Mapping[str, float]] = None) -> Map:
 
 
 def parse_map(data, source: str = '<map>') -> Map:
-    """Validate a map document already parsed from YAML (see DESIGN.md section 4)."""
+    """Validate a map document already parsed from YAML (see docs/maps.md)."""
     if not isinstance(data, dict):
         raise MapError(source, 'file', 'must be a mapping with at least "walls"')
     _no_unknown(data, TOP_KEYS, source, 'map')

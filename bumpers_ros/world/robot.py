@@ -1,4 +1,4 @@
-"""The robot description in ``config/robot.yaml`` (seed section 2.2, DESIGN.md section 5).
+"""The robot description in ``config/robot.yaml`` (seed section 2.2, docs/simulator.md).
 
 The loader keeps the document as nested read-only attributes so every module reads the same
 numbers; derived values (``sonar.d_max``) are computed here, once.

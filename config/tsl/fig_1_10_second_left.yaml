@@ -4,33 +4,38 @@
 #       -> follow-wall: a wall check each time the drift may have reached a quarter of the
 #          region's width (Figure 2.16 bound at the speed driven), head abeam as Figure 1.14;
 #   plan-spot-corridor      (loop every-12-feet look-left (if (at corridor) stop))
-#       -> spot-corridor: a look to the other side every corridor width (less a margin, so
-#          no corridor is missed; rounded down to a whole number of wall-check spacings at
-#          FAST), from where the first can start, until the n-th is seen,
-#          expected within its bounds; past them the contingency stops the robot;
+#       -> spot-corridor: a look to the other side every stretch over which the sonar cone
+#          reads the corridor open (its width less the cone's footprint at the wall across,
+#          less a margin: look_spacing), so no corridor is missed; several looks per
+#          wall-check spacing at FAST (Figure 1.14: two measurements per head swing), from
+#          where the first can start, until the n-th is seen, expected within its bounds;
+#          past them the contingency stops the robot;
 #   plan-turn-left          (precondition (at corridor)) (steer left) (drive on)
-#       -> turn: after spot-corridor; (precondition (not (at corridor))) of the first plan is
-#          IF-SCHEDULED spot-corridor MAKE-FINISHED follow-wall.
+#       -> turn: after spot-corridor, steer onto the next segment's path (moved to where
+#          the corridor was seen) at SLOW, so the next segment's looks go on while it turns;
+#          (precondition (not (at corridor))) of the first plan is IF-SCHEDULED
+#          spot-corridor MAKE-FINISHED follow-wall.
 # Sides come from the route: the mirrored hallway follows the left wall and turns right.
 index: traverse-1f-to-3f-region
 name: follow-wall-to-nth-opening
 parameters: [region, side, wall, wall_abeam, look_angle, landmark_kind, landmark_side,
              landmark_n, expected, opening_window, look_wall_distance, opening_depth, gaps,
-             turn_angle, turn_yaw, look_spacing, ping_time, robot, drift_budget, dl]
+             turn_angle, turn_yaw, next_segment, look_spacing, ping_time, robot, drift_budget,
+             dl]
 monitors:
   dist_to_wall: SONAR(wall_abeam)
   corridors_seen: OPENINGS(landmark_side, look_wall_distance, opening_depth, opening_window)
 declarations:
   drift_allowed: region['width'] / 4.0
   check_every: min(drift_allowed, drift_budget) / robot['drift']['fast']
-  # a look every corridor width (less the margin), as a whole number of wall-check spacings
-  # at FAST: the head's swing pattern then repeats and the scheduler can condense it
+  # a look every look_spacing at most, aligned with the wall checks at FAST (a whole number
+  # of check spacings per look, or of looks per check spacing): the head's swing pattern
+  # then repeats and the scheduler can condense it
   look_every: >-
     max(1, floor(look_spacing / check_every)) * check_every
-    if check_every <= look_spacing else look_spacing
+    if check_every <= look_spacing else check_every / ceil(check_every / look_spacing)
   hold_dist: region['wall_distance']
   first_from: opening_window[0] if landmark_n == 1 else expected[0]['window'][0]
-  turn_after: expected[-1]['width'] / 2.0
 constraints:
   - {true: landmark_kind == 'opening'}
   - {state_requirement: follow-wall-s1, test: STATE('sensor') == wall_abeam}
@@ -66,4 +71,4 @@ schema:
           do: {op: fail, reason: "'corridor not seen within its bounds'"}
   - step: turn
     action: steer(landmark_side)
-    do: {op: turn, angle: turn_angle, yaw: turn_yaw, after: turn_after}
+    do: {op: follow, segment: next_segment, speed: "robot['speeds']['slow']"}

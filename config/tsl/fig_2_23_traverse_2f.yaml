@@ -8,7 +8,8 @@
 # (rli-si, rl2, dist-to-31, SUNAR, MAI-LENGTH, initial-odometer) are read as meant.
 index: traverse-1f-to-3f-region
 name: end-1f-perpendicular-wall
-parameters: [region, obs_dir, dl, robot, side, wall, wall_angle, gaps, ping_time]
+parameters: [region, obs_dir, dl, robot, side, wall, wall_angle, gaps, ping_time,
+             landmark_window, stop_band]
 monitors:
   dist_to_wall: SONAR(wall_angle)
   dist_to_3f: SONAR(obs_dir)
@@ -16,13 +17,20 @@ declarations:
   optimal_dist: max(2 * robot['radius'], region['width'] / 2.0)
   d_max: robot['d_max']
   initial_position: STATE('position')
-  min_region_length: region['min_length']
-  max_region_length: region['max_length']
+  # the seed's region length runs to the wall; a route segment ends where the wall reads
+  # D_max, so the wall's own bounds (the landmark's) give the stretch of the looks ahead
+  min_region_length: landmark_window[0] - initial_position
+  max_region_length: landmark_window[1] - initial_position
+  # a look ahead every stop band: the wall is seen within a stop band of coming into range
+  # (the seed's look every d-max can pass the wall's latest place with it still out of
+  # range); the looks go on half D_max past the latest place, for the encoder's error
+  ahead_every: stop_band
+  ahead_margin: d_max / 2.0
   hold_dist: region['wall_distance']
 constraints:
   - {true: obs_dir == 0}
-  - {state_requirement: r12, test: STATE('position') - initial_position >= min_region_length - d_max}
-  - {state_requirement: r12, test: STATE('position') - initial_position <= max_region_length}
+  - {state_requirement: r12, test: STATE('position') - initial_position >= min_region_length - d_max - ahead_margin}
+  - {state_requirement: r12, test: STATE('position') - initial_position <= max_region_length - d_max + ahead_margin}
   - {may_start: r12, delay: 0, after: r11, from: start}
   - {state_requirement: r11-s1, test: STATE('sensor') == wall_angle}
   - {state_requirement: r12-s1, test: STATE('sensor') == obs_dir}
@@ -47,7 +55,7 @@ schema:
              gaps: gaps}
   - repeat: r12
     parts:
-      - when: {change: [position, d_max]}
+      - when: {change: [position, ahead_every]}
       - step: r12-s1
         action: EVALUATE(dist_to_3f)
         duration: ping_time

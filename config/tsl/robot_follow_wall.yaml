@@ -57,8 +57,8 @@ specs:
     description: follow the wall, count the doors on the landmark side, turn into the n-th
     parameters: [region, landmark_kind, landmark_side, landmark_n, side, wall, wall_angle,
                  look_angle, gaps, expected, opening_window, look_wall_distance,
-                 opening_depth, look_spacing, turn_angle, turn_yaw, ping_time, robot,
-                 drift_budget, dl]
+                 opening_depth, look_spacing, turn_angle, turn_yaw, next_segment, ping_time,
+                 robot, drift_budget, dl]
     monitors:
       dist_to_wall: SONAR(wall_angle)
       doors_seen: OPENINGS(landmark_side, look_wall_distance, opening_depth, opening_window)
@@ -67,10 +67,9 @@ specs:
       check_every: min(drift_allowed, drift_budget) / robot['drift']['fast']
       look_every: >-
         max(1, floor(look_spacing / check_every)) * check_every
-        if check_every <= look_spacing else look_spacing
+        if check_every <= look_spacing else check_every / ceil(check_every / look_spacing)
       hold_dist: region['wall_distance']
       first_from: expected[0]['window'][0]
-      turn_after: expected[-1]['width'] / 2.0
     constraints:
       - {true: landmark_kind == 'door'}
       - {state_requirement: follow-s1, test: STATE('sensor') == wall_angle}
@@ -97,8 +96,10 @@ specs:
           - contingency:
               step: door-missed
               do: {op: fail, reason: "'door not seen within its bounds'"}
+      # onto the next segment's path (moved by the door seen) at SLOW: its looks go on
+      # while it turns (a blocking turn op would hold the belief on the counters)
       - step: turn
-        do: {op: turn, angle: turn_angle, yaw: turn_yaw, after: turn_after}
+        do: {op: follow, segment: next_segment, speed: "robot['speeds']['slow']"}
 
   - index: traverse-1f-to-3f-region
     name: follow-wall-to-region-change

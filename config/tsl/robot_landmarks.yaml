@@ -15,12 +15,11 @@ specs:
       # a sighting corrects the course (2.6.1, activity 3): the scans are spaced by the drift
       # they allow, never more than S_max apart (Figure 2.13) even at the slowest speed
       drift_allowed: scan_spacing * robot['drift']['slow']
+    # the course is held by the interpreter's servo along the segment's path while the
+    # scans go on (a blocking course step would put every scan behind the crossing)
     constraints:
-      - {follows: [scan, course]}
       - {deadline: scan, at: dl}
     schema:
-      - step: course
-        do: {op: course, yaw: course_yaw, distance: course_distance}
       - repeat: scan
         parts:
           - when: {change: [lateral_drift, drift_allowed]}

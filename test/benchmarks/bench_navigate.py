@@ -18,6 +18,7 @@ Usage: ``make bench BENCH=navigate`` or
 
 import argparse
 from concurrent.futures import ProcessPoolExecutor
+import json
 import math
 import os
 from pathlib import Path
@@ -145,6 +146,92 @@ def run_wall_follower(map_name, seed):
                 0.0, route['length'])
 
 
+def _rss_kib(pid: int) -> int:
+    try:
+        for line in open(f'/proc/{pid}/status'):
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1])
+    except OSError:
+        pass
+    return 0
+
+
+def ros_goals(n: int, rtf: float, map_name: str = 'second_left.yaml') -> int:
+    """N goals in a row on one bringup (all five nodes over DDS): outcomes and memory growth."""
+    import signal
+    import subprocess
+    import rclpy
+    from nav_msgs.srv import GetPlan
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+    from bumpers_ros.nodes.common import LATCHED
+    exe_dir = Path(os.environ.get('BUMPERS_INSTALL', ROOT / 'install')) / 'lib' / 'bumpers_ros'
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    log_path = ROOT / 'log' / 'bench_navigate_bringup.log'
+    log_path.parent.mkdir(exist_ok=True)
+    log = open(log_path, 'w')
+    bring = subprocess.Popen([str(exe_dir / 'bringup'), '--map', map_name, '--seed', '3',
+                              '--real-time-factor', str(rtf)], env=env, stdout=log,
+                             stderr=subprocess.STDOUT, start_new_session=True)
+    rclpy.init()
+    node = rclpy.create_node('bench_navigate_goals')
+    results, routes = [], []
+    node.create_subscription(String, '/bumpers/result', results.append, LATCHED)
+    node.create_subscription(String, '/bumpers/route', routes.append, LATCHED)
+    nav = node.create_client(GetPlan, '/bumpers/navigate')
+    reset = node.create_client(Trigger, '/sim/reset')
+    try:
+        t0 = time.time()
+        while not (nav.service_is_ready() and reset.service_is_ready()) and \
+                time.time() - t0 < 60:
+            rclpy.spin_once(node, timeout_sec=0.2)
+        children = [int(p) for p in subprocess.run(
+            ['pgrep', '-P', str(bring.pid)], capture_output=True, text=True).stdout.split()]
+        names = {pid: next((a.rsplit('/', 1)[-1] for a in
+                            open(f'/proc/{pid}/cmdline').read().split('\0')
+                            if '/lib/bumpers_ros/' in a), str(pid)) for pid in children}
+        rss0 = {pid: _rss_kib(pid) for pid in children}
+        outcomes = []
+        goals = [(24.75, 9.0), (28.5, 1.5)]
+        for k in range(n):
+            fut = reset.call_async(Trigger.Request())
+            rclpy.spin_until_future_complete(node, fut, timeout_sec=10)
+            seen = len(routes)
+            req = GetPlan.Request()
+            req.goal.header.frame_id = 'map'
+            req.goal.pose.position.x, req.goal.pose.position.y = goals[k % 2]
+            fut = nav.call_async(req)
+            rclpy.spin_until_future_complete(node, fut, timeout_sec=30)
+            t1 = time.time()
+            while len(routes) <= seen and time.time() - t1 < 20:
+                rclpy.spin_once(node, timeout_sec=0.1)
+            gid = json.loads(routes[-1].data)['goal_id'] if len(routes) > seen else None
+            res = None
+            while res is None and time.time() - t1 < 600:
+                rclpy.spin_once(node, timeout_sec=0.1)
+                mine = [json.loads(r.data) for r in results
+                        if json.loads(r.data).get('goal_id') == gid]
+                res = mine[-1] if mine else None
+            outcomes.append(res['outcome'] if res else 'no result')
+            print(f'  goal {k + 1}: {outcomes[-1]} ({time.time() - t1:.0f} s wall)', flush=True)
+        print(f'\n{n} goals on one bringup ({map_name}, RTF {rtf:g}, log {log_path}): '
+              + ', '.join(f'{o} {outcomes.count(o)}' for o in sorted(set(outcomes))))
+        print('| node | RSS before MiB | after MiB | growth MiB |')
+        print('|---|---|---|---|')
+        for pid in children:
+            a, b = rss0[pid] / 1024, _rss_kib(pid) / 1024
+            print(f'| {names[pid]} | {a:.1f} | {b:.1f} | {b - a:+.1f} |')
+        return 0
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        bring.send_signal(signal.SIGINT)
+        try:
+            bring.wait(20)
+        except subprocess.TimeoutExpired:
+            bring.kill()
+
+
 RUNNERS = {'bumpers': run_bumpers, 'dead_reckoning': run_dead_reckoning,
            'wall_follower': run_wall_follower}
 
@@ -160,11 +247,16 @@ def _job(args):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--seeds', type=int, default=50)
-    ap.add_argument('--maps', nargs='+', default=['second_left'])
+    ap.add_argument('--maps', nargs='+', default=['second_left', 'hall_132'])
     ap.add_argument('--controllers', nargs='+', default=list(RUNNERS))
     ap.add_argument('--jobs', type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument('--verbose', action='store_true')
+    ap.add_argument('--ros-goals', type=int, default=0,
+                    help='instead: this many goals in a row on one bringup (over DDS)')
+    ap.add_argument('--rtf', type=float, default=20.0, help='simulator speed for --ros-goals')
     a = ap.parse_args(argv)
+    if a.ros_goals:
+        return ros_goals(a.ros_goals, a.rtf)
     jobs = [(c, mp, s) for mp in a.maps for c in a.controllers for s in range(a.seeds)]
     t0 = time.time()
     results = {}

@@ -8,7 +8,7 @@ Preprocessing = raster, regions, V-areas, V-regions and their graph (RoutePlanne
 A query = conduit search, centerline and segments for one pair of the map's places (seeded);
 each is run ``--repeat`` times and the best time counts (the machine's cores are shared);
 ``q_max1`` is the slowest single first run (no repeats: what a caller sees under load).
-Goals (DESIGN.md, issue 3): office preprocessed in under 5 s, a query under 50 ms.
+Goals (docs/route.md): office preprocessed in under 5 s, a query under 50 ms.
 """
 
 import argparse

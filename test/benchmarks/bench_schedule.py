@@ -1,14 +1,27 @@
-"""Benchmark: section 6.2's random workstation problems, our scheduler against PyVRP and OR-Tools.
+"""Benchmark: section 6.2's random workstations: the seed's search, its add-ons, the peers.
 
 Usage (from the repository root, after `make build`; `make bench BENCH=schedule ARGS='...'`):
 
     .venv/bin/python test/benchmarks/bench_schedule.py \
-        --n 10,20,50,100,200,1000 --instances 50 --peers pyvrp,ortools --time-limit 1.0
+        --n 10,50,100,200,1000 --instances 10 --families pool,remaining,slop10
 
-Per N it prints: share solved (a feasible tour, re-checked here in real arithmetic), prefixes
-expanded / N (mean; the seed: N..5N, mean 2.75N), median prefixes / N, tour length / random
-path (the seed: ~0.70 at N = 10, 0.30-0.40 at N = 100), median CPU time; the peers' share
-feasible, tour / random path and CPU time; and our tour over PyVRP's. Results also go to
+Per family and N it prints, for each solver: share solved (a feasible tour, re-checked here in
+real arithmetic), prefixes expanded / N (ours; the seed: N..5N, mean 2.75N), tour length /
+random path (the seed: ~0.70 at N = 10, 0.30-0.40 at N = 100), tour over PyVRP's on the same
+instance, and CPU time. Solvers (``--solvers``):
+
+* ``search``: the seed's search alone, best-first with the seed's stopping rule (the first
+  complete schedule): ``solve(optimize=False, improve=False)``;
+* ``bnb``: the search then branch and bound (``optimize=True``; ``--bnb-limit`` seconds);
+* ``improve``: the search then the 2-opt / Or-opt phase (the package default for these);
+* ``depth``: the greedy depth-first front order (``strategy='depth'``), search alone;
+* ``nn``: nearest neighbour (the nearest station that keeps every other one reachable in
+  time) then the same improvement phase: the plain baseline; ``nn0``: without improvement;
+* ``pyvrp``, ``ortools``: the peers (``--peer-time``: seconds each, or ``same`` for the CPU
+  our ``improve`` run took on that instance, at least 0.1 s).
+
+Families: ``pool`` (the seed's reading), ``remaining`` (2 % of the travel still ahead: binding
+deadlines) and ``slop10`` (the ``remaining`` rule with 10 % slop). Results also go to
 bench-results/schedule.json.
 """
 
@@ -25,10 +38,17 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bumpers_ros.schedule.generate import (random_workstations, SLOP_RULES,  # noqa: E402
-                                           strip_meta, tour_lateness, tour_length)
+from bumpers_ros.schedule.generate import (random_workstations, strip_meta,  # noqa: E402
+                                           tour_lateness, tour_length)
 
-DEFAULT_N = (10, 20, 50, 100, 200, 1000)
+DEFAULT_N = (10, 50, 100, 200, 1000)
+FAMILIES = {'pool': ('pool', 0.02), 'remaining': ('remaining', 0.02),
+            'slop10': ('remaining', 0.10)}
+OURS = {'search': {'optimize': False, 'improve': False},
+        'bnb': {'optimize': True, 'improve': False},
+        'improve': {'optimize': False, 'improve': True},
+        'depth': {'optimize': False, 'improve': False, 'strategy': 'depth'}}
+SOLVERS = tuple(OURS) + ('nn', 'nn0', 'pyvrp', 'ortools')
 TOLERANCE = 1e-6        # plus the peers' rounding allowance: lateness that counts as in time
 
 
@@ -72,6 +92,41 @@ def run_ours(doc: dict, options: dict) -> dict:
     return record
 
 
+def run_nn(doc: dict, improve: bool = True) -> dict:
+    """Nearest neighbour that keeps every other station reachable in time, then improve.py."""
+    import math
+
+    from bumpers_ros.schedule.improve import improve_sequence
+
+    began = time.process_time()
+    xy = doc['coordinates']
+    due = {t['name']: t['deadline'] for t in doc['tasks']}
+    here, now, left, order = 'start', 0.0, set(due), []
+    while left:
+        pick = None
+        for c in sorted(left, key=lambda c: (math.dist(xy[here], xy[c]), c)):
+            t = now + math.dist(xy[here], xy[c])
+            if t <= due[c] + 1e-9 and all(t + math.dist(xy[c], xy[o]) <= due[o] + 1e-9
+                                          for o in left if o != c):
+                pick = (c, t)
+                break
+        if pick is None:
+            order = None
+            break
+        here, now = pick
+        left.remove(here)
+        order.append(here)
+    if order is not None and improve:
+        def travel(a, b):
+            return math.dist(xy[a], xy[b])
+        order = improve_sequence(order, 'start', 0.0, travel, {n: 0.0 for n in due},
+                                 {n: [(-math.inf, d)] for n, d in due.items()},
+                                 must_finish=True)
+    record = {'cpu_time': time.process_time() - began}
+    record.update(_check(doc, order))
+    return record
+
+
 def run_peer(name: str, doc: dict, time_limit: float, seed: int) -> dict:
     """Solve with one peer under its time limit; check its tour here; return one record."""
     from _peers import PEERS
@@ -94,10 +149,10 @@ def _check(doc: dict, order) -> dict:
             'length': tour_length(doc, order), 'lateness': late}
 
 
-def summarize(n: int, records: list, peers: list) -> dict:
-    """Per-N figures of ours and of each peer."""
+def summarize(n: int, records: list, solvers: list) -> dict:
+    """Per-N figures of each solver, and its tour over PyVRP's on the same instances."""
     out = {'n': n, 'instances': len(records)}
-    for who in ['ours'] + peers:
+    for who in solvers:
         rows = [r[who] for r in records if who in r]
         if not rows:
             continue
@@ -110,24 +165,22 @@ def summarize(n: int, records: list, peers: list) -> dict:
             'cpu_median': _median([r['cpu_time'] for r in rows]),
             'cpu_max': max(r['cpu_time'] for r in rows),
         }
-        if who == 'ours':
-            prefixes = [r['prefixes_expanded'] / n for r in rows
-                        if isinstance(r.get('prefixes_expanded'), (int, float))]
+        prefixes = [r['prefixes_expanded'] / n for r in rows
+                    if isinstance(r.get('prefixes_expanded'), (int, float))]
+        if prefixes:
             entry.update({
                 'prefixes_over_n_mean': _mean(prefixes),
                 'prefixes_over_n_median': _median(prefixes),
-                'prefixes_over_n_max': max(prefixes) if prefixes else None,
+                'prefixes_over_n_max': max(prefixes),
                 'claimed_but_late': sum(r['claimed_feasible'] and not r['feasible']
                                         for r in rows),
             })
+        ratios = [rec[who]['length'] / rec['pyvrp']['length'] for rec in records
+                  if who in rec and 'pyvrp' in rec and rec[who]['feasible']
+                  and rec['pyvrp']['feasible']]
+        entry['over_pyvrp_mean'] = _mean(ratios)
+        entry['over_pyvrp_max'] = max(ratios) if ratios else None
         out[who] = entry
-    for peer in peers:
-        ratios = [rec['ours']['length'] / rec[peer]['length'] for rec in records
-                  if 'ours' in rec and peer in rec and rec['ours']['feasible']
-                  and rec[peer]['feasible']]
-        out[f'ours_over_{peer}_mean'] = _mean(ratios)
-        out[f'ours_over_{peer}_median'] = _median(ratios)
-        out[f'ours_over_{peer}_max'] = max(ratios) if ratios else None
     return out
 
 
@@ -143,107 +196,103 @@ def _fmt(value, spec='.3f'):
     return '-' if value is None else format(value, spec)
 
 
-def print_table(summary: dict, peers: list) -> None:
-    """One table per N, in the benchmark's plain-text format."""
+def print_table(summary: dict, solvers: list) -> None:
+    """One table per family and N, in the benchmark's plain-text format."""
     n = summary['n']
     print(f'\nN = {n}  ({summary["instances"]} instances)')
-    print(f'  {"solver":<8} {"solved":>7} {"pfx/N":>7} {"med":>6} {"max":>6} '
-          f'{"tour/rnd":>9} {"med":>6} {"cpu med s":>10} {"cpu max s":>10}')
-    for who in ['ours'] + peers:
+    print(f'  {"solver":<8} {"solved":>7} {"pfx/N":>6} {"max":>6} {"tour/rnd":>9} {"med":>6} '
+          f'{"/pyvrp":>7} {"worst":>6} {"cpu med":>8} {"cpu max":>8}')
+    for who in solvers:
         e = summary.get(who)
         if e is None:
             continue
         print(f'  {who:<8} {_fmt(100 * e["share_solved"], ".1f"):>6}% '
-              f'{_fmt(e.get("prefixes_over_n_mean"), ".2f"):>7} '
-              f'{_fmt(e.get("prefixes_over_n_median"), ".2f"):>6} '
+              f'{_fmt(e.get("prefixes_over_n_mean"), ".2f"):>6} '
               f'{_fmt(e.get("prefixes_over_n_max"), ".2f"):>6} '
               f'{_fmt(e["tour_over_random_mean"]):>9} {_fmt(e["tour_over_random_median"]):>6} '
-              f'{_fmt(e["cpu_median"]):>10} {_fmt(e["cpu_max"]):>10}')
-    for peer in peers:
-        if summary.get(f'ours_over_{peer}_mean') is not None:
-            print(f'  ours / {peer}: mean {_fmt(summary[f"ours_over_{peer}_mean"])}, '
-                  f'median {_fmt(summary[f"ours_over_{peer}_median"])}, '
-                  f'worst {_fmt(summary[f"ours_over_{peer}_max"])}')
-    if summary.get('ours', {}).get('claimed_but_late'):
-        print(f'  !! ours claimed feasible but missed a deadline on '
-              f'{summary["ours"]["claimed_but_late"]} instance(s)')
+              f'{_fmt(e["over_pyvrp_mean"]):>7} {_fmt(e["over_pyvrp_max"]):>6} '
+              f'{_fmt(e["cpu_median"]):>8} {_fmt(e["cpu_max"]):>8}')
+        if e.get('claimed_but_late'):
+            print(f'  !! {who} claimed feasible but missed a deadline on '
+                  f'{e["claimed_but_late"]} instance(s)')
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--n', default=','.join(map(str, DEFAULT_N)),
                         help='comma-separated problem sizes (default %(default)s)')
-    parser.add_argument('--instances', type=int, default=50, help='instances per N')
+    parser.add_argument('--instances', type=int, default=10, help='instances per N')
     parser.add_argument('--first-seed', type=int, default=0, help='seed of the first instance')
-    parser.add_argument('--peers', default='pyvrp,ortools',
-                        help="comma-separated peers from pyvrp, ortools; 'none' for none")
-    parser.add_argument('--no-ours', action='store_true', help='run only the peers')
-    parser.add_argument('--peers-from', metavar='JSON',
-                        help="reuse the peers' records of an earlier run of the same instances, "
-                             'time limit and slop rule instead of running them again')
-    parser.add_argument('--no-improve', action='store_true',
-                        help='solve(problem, improve=False): the search alone')
-    parser.add_argument('--time-limit', type=float, default=1.0,
-                        help='seconds per instance for each peer (default %(default)s)')
-    parser.add_argument('--slop-rule', default='pool', choices=SLOP_RULES,
-                        help="reading of the seed's slop rule (docs/scheduler_bench.md)")
+    parser.add_argument('--families', default=','.join(FAMILIES),
+                        help=f'comma-separated families from {", ".join(FAMILIES)}')
+    parser.add_argument('--solvers', default=','.join(SOLVERS),
+                        help=f'comma-separated solvers from {", ".join(SOLVERS)}')
+    parser.add_argument('--peer-time', default='1.0',
+                        help="seconds each peer gets per instance, or 'same': the CPU our "
+                             "'improve' run took (at least 0.1 s)")
+    parser.add_argument('--bnb-limit', type=float, default=10.0,
+                        help='time limit (s) of the branch-and-bound run (default %(default)s)')
     parser.add_argument('--json', default=str(ROOT / 'bench-results' / 'schedule.json'),
                         help='where to write the results (default %(default)s)')
     args = parser.parse_args(argv)
     sizes = [int(v) for v in args.n.split(',') if v.strip()]
-    peers = [] if args.peers.strip() in ('', 'none') else args.peers.split(',')
-    unknown = [p for p in peers if p not in ('pyvrp', 'ortools')]
-    if unknown or args.instances < 1 or not sizes or min(sizes) < 1:
-        parser.error(f'bad arguments: peers {unknown}, instances {args.instances}, n {sizes}')
-    options = {'improve': False} if args.no_improve else {}
-    reused = _load_peers(args, peers) if args.peers_from else {}
+    families = [f for f in args.families.split(',') if f]
+    solvers = [v for v in args.solvers.split(',') if v]
+    bad = [f for f in families if f not in FAMILIES] + [v for v in solvers if v not in SOLVERS]
+    same = args.peer_time == 'same'
+    try:
+        peer_time = None if same else float(args.peer_time)
+    except ValueError:
+        parser.error(f'--peer-time: a number of seconds or same, got {args.peer_time!r}')
+    if bad or args.instances < 1 or not sizes or min(sizes) < 1 or \
+            (same and 'improve' not in solvers):
+        parser.error(f'bad arguments: unknown {bad}, instances {args.instances}, n {sizes} '
+                     "(--peer-time same needs the 'improve' solver)")
     info = machine()
     print('bench_schedule: section 6.2 random workstations')
     print(f'machine: {info["nproc"]} x {info["cpu"]}, python {info["python"]}, '
           f'{info["platform"]}')
     print(f'instances: {args.instances} per N, seeds {args.first_seed}..'
-          f'{args.first_seed + args.instances - 1}, slop rule {args.slop_rule}; peers '
-          f'{", ".join(peers) or "none"} with a {args.time_limit:g} s limit each; ours '
-          f'{"off" if args.no_ours else ("search only" if args.no_improve else "default")}')
-    print('columns: solved share | prefixes expanded / N: mean, median, max | tour / random '
-          'path: mean, median | CPU s: median, max')
-    out = {'benchmark': 'schedule', 'machine': info, 'args': vars(args), 'sizes': []}
+          f'{args.first_seed + args.instances - 1}; families {", ".join(families)}; solvers '
+          f'{", ".join(solvers)}; peers {args.peer_time} s; bnb limit {args.bnb_limit:g} s')
+    print('columns: solved share | prefixes expanded / N: mean, max | tour / random path: '
+          "mean, median | tour / PyVRP's: mean, worst | CPU s: median, max")
+    out = {'benchmark': 'schedule', 'machine': info, 'args': vars(args), 'families': {}}
     path = Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)
     began = time.time()
-    for n in sizes:
-        records = []
-        for k in range(args.instances):
-            seed = args.first_seed + k
-            doc = random_workstations(n, seed, slop_rule=args.slop_rule)
-            record = {'seed': seed, 'random_path_length': doc['meta']['random_path_length']}
-            if not args.no_ours:
-                record['ours'] = run_ours(doc, options)
-            for peer in peers:
-                old = reused.get((n, seed), {}).get(peer)
-                record[peer] = old if old is not None else run_peer(peer, doc,
-                                                                    args.time_limit, seed)
-            records.append(record)
-        summary = summarize(n, records, peers)
-        print_table(summary, peers)
-        sys.stdout.flush()
-        out['sizes'].append({'summary': summary, 'records': records})
-        out['wall_time'] = time.time() - began
-        path.write_text(json.dumps(out, indent=1))
+    for family in families:
+        rule, slop = FAMILIES[family]
+        print(f'\n=== family {family} (slop rule {rule}, slop {slop:g})')
+        out['families'][family] = []
+        for n in sizes:
+            records = []
+            for k in range(args.instances):
+                seed = args.first_seed + k
+                doc = random_workstations(n, seed, slop_rule=rule, slop=slop)
+                record = {'seed': seed,
+                          'random_path_length': doc['meta']['random_path_length']}
+                for who in solvers:
+                    if who in OURS:
+                        options = dict(OURS[who])
+                        if who == 'bnb':
+                            options['time_limit'] = args.bnb_limit
+                        record[who] = run_ours(doc, options)
+                    elif who in ('nn', 'nn0'):
+                        record[who] = run_nn(doc, improve=who == 'nn')
+                for who in ('pyvrp', 'ortools'):
+                    if who in solvers:
+                        limit = max(0.1, record['improve']['cpu_time']) if same else peer_time
+                        record[who] = run_peer(who, doc, limit, seed)
+                records.append(record)
+            summary = summarize(n, records, solvers)
+            print_table(summary, solvers)
+            sys.stdout.flush()
+            out['families'][family].append({'summary': summary, 'records': records})
+            out['wall_time'] = time.time() - began
+            path.write_text(json.dumps(out, indent=1))
     print(f'\nwall time {time.time() - began:.0f} s; results in {path}')
     return 0
-
-
-def _load_peers(args, peers) -> dict:
-    """Peer records by (n, seed) from an earlier run with the same settings."""
-    old = json.loads(Path(args.peers_from).read_text())
-    for key in ('time_limit', 'slop_rule'):
-        if old['args'][key] != getattr(args, key):
-            sys.exit(f'{args.peers_from}: args.{key} is {old["args"][key]!r}, '
-                     f'this run has {getattr(args, key)!r}')
-    print(f'peers: records reused from {args.peers_from} (run of the same instances)')
-    return {(size['summary']['n'], rec['seed']): {p: rec[p] for p in peers if p in rec}
-            for size in old['sizes'] for rec in size['records']}
 
 
 if __name__ == '__main__':

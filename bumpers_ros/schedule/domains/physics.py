@@ -8,7 +8,7 @@ that resource. ``together`` is the rate while other motors run too (Table 3.1). 
 ``requires`` states of some resources; the default state object of ``resources.py`` moves
 them in parallel with time-stamps (Table 3.2). A behaviour restriction ``{max_rate: r}``
 (section 3.2.2, "low gear") is passed to the delay and rules out faster values. This is the
-form the plan instantiator's robot problems take (DESIGN.md section 7).
+form the plan instantiator's robot problems take (docs/instantiator.md).
 """
 
 import math

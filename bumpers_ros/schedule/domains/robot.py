@@ -3,17 +3,18 @@
 Resources: the position along the route (m, forward only) driven at the scheduler variable
 ``?drive-speed`` (0, SLOW, MEDIUM, FAST of the robot file, strategies match-first then
 highest+wait, Figure 3.3), the sonar head's direction (rad, left positive, 18 deg/s) and the
-lateral drift since the last wall check (Figure 2.16: ``drift.bound`` per metre at each
-speed), which no transition in a route segment may take past the budget of that segment's
-drift-spaced loop. A task needs a head direction and a position; a loop spaced by position
-(``WHEN (CHANGE 'position d)``, section 1.2.4) puts iteration k at ``from + k d``, or,
-spaced by ``{drift: e}``, each as far as the drift budget allows at the speed driven. The
-scheduler inserts the head turns and speed changes as transitions; ``do:`` is copied to the
-step for the interpreter and ``route:`` to the itinerary (docs/robot_domain.md).
+lateral drift since each drift-spaced loop's last wall check (Figure 2.16: ``drift.bound``
+per metre at each speed), which no transition in the loop's route segment may take past the
+loop's own budget while it is in force (from its ``from`` to its end). A task needs a head
+direction and a position; a loop spaced by position (``WHEN (CHANGE 'position d)``, section
+1.2.4) puts iteration k at ``from + k d``, or, spaced by ``{drift: e}``, each as far as its
+drift budget allows at the speed driven. The scheduler inserts the head turns and speed
+changes as transitions; ``do:`` is copied to the step for the interpreter and ``route:`` to
+the itinerary (docs/robot_domain.md).
 """
 
 import math
-from typing import Any, Dict, Mapping, Optional, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 from bumpers_ros.schedule.domains.physics import PhysicsDomain
 from bumpers_ros.schedule.resources import is_number, StateObject, STRATEGIES, Transition, \
@@ -93,7 +94,7 @@ class RobotStep(StateObject):
 
     def __init__(self, name: str, head: Optional[float], position: Optional[float],
                  spacing: Optional[Tuple[str, float]], start: float, segment: Optional[int],
-                 do: Optional[Mapping]):
+                 do: Optional[Mapping], linked: Optional[str] = None):
         requires: Dict[str, Any] = {}
         if head is not None:
             requires['head'] = head
@@ -102,7 +103,10 @@ class RobotStep(StateObject):
         super().__init__(requires)
         self.name, self.head, self.position = name, head, position
         self.spacing, self.start, self.segment, self.do = spacing, start, segment, do
-        self.counter = f'#n:{name}'
+        self.linked = linked                    # repeat.while: the loop it runs with
+        self.counter = f'#n:{name}'             # iterations done
+        self.check_at = f'#at:{name}'           # a wall check: where the last one was
+        self.worst = f'#b:{name}'               # ... and the worst drift bound driven since
 
     @property
     def checks_drift(self) -> bool:
@@ -117,8 +121,8 @@ class RobotStep(StateObject):
         elif self.checks_drift:
             if world.get(self.counter, 0) == 0:
                 x = max(p, self.start)
-            else:               # as far from the last check as the drift bound allows
-                at, worst = world.get('check_at', p), world.get('bmax', 0.0)
+            else:               # as far from its last check as its drift budget allows
+                at, worst = world.get(self.check_at, p), world.get(self.worst, 0.0)
                 out = []
                 for v in domain.speeds:
                     b = max(worst, domain.bound[v])
@@ -146,8 +150,7 @@ class RobotStep(StateObject):
         usable = []
         for v, x in options:
             t = 0.0 if x <= p + 1e-9 else (x - p) / v
-            budget = domain.budget_for(self, x)
-            if budget is not None and domain.drift(world, v, x) > budget + 1e-9:
+            if not domain.within_budgets(world, self, v, x):
                 continue
             usable.append((v, x, t))
         if not usable:
@@ -178,16 +181,15 @@ class RobotStep(StateObject):
         p = world.get('position')
         x = detail.get('to', p)
         v = detail.get('?drive-speed', 0.0)
-        values: Dict[str, Any] = {'position': x, 'speed': v}
+        values: Dict[str, Any] = {'position': x, 'speed': v,
+                                  self.counter: world.get(self.counter, 0) + 1}
+        if x > p + 1e-9:        # every wall-check loop in force: the worst speed since
+            for c in domain.in_force(world, x):
+                values[c.worst] = max(world.get(c.worst, 0.0), domain.bound[v])
         if self.checks_drift:
-            values.update(check_at=x, bmax=0.0, drift=0.0)
-        else:
-            worst = max(world.get('bmax', 0.0), domain.bound[v] if x > p + 1e-9 else 0.0)
-            values.update(bmax=worst, drift=domain.drift(world, v, x))
+            values.update({self.check_at: x, self.worst: 0.0})
         if self.head is not None:
             values['head'] = self.head
-        if self.spacing:
-            values[self.counter] = world.get(self.counter, 0) + 1
         return world.evolve(values, {'position': end, 'head': end})
 
     def describe(self) -> str:
@@ -208,8 +210,10 @@ class RobotDomain(PhysicsDomain):
         self.strategy = tuple(strategy)
         self.route = route
         self.head_limit = head_limit
-        self.budgets: Dict[int, float] = {}        # drift budget of the wall checks, per
-        #                                            route segment
+        self.tasks: List[Any] = []
+        self.spaced: List[RobotStep] = []
+        self.checks: List[RobotStep] = []          # the drift-spaced loops (wall checks)
+        self._loops: Optional[Dict[str, Tuple]] = None
         self.spans = []
         for seg in (route or {}).get('segments', []) if isinstance(route, Mapping) else []:
             try:
@@ -221,47 +225,101 @@ class RobotDomain(PhysicsDomain):
                 continue
 
     def bind(self, tasks) -> None:
-        """Take the drift budget from the drift-spaced loops."""
-        for t in tasks:
-            s = t.state
-            if isinstance(s, RobotStep) and s.checks_drift:
-                seg = self.segment_of(s.start, s.segment)
-                self.budgets[seg] = min(self.budgets.get(seg, INF), s.spacing[1])
+        """Keep the tasks: the spaced loops, the wall checks among them, the loop bounds."""
+        self.tasks = list(tasks)
         self.spaced = [t.state for t in tasks
                        if isinstance(t.state, RobotStep) and t.state.spacing]
+        self.checks = [s for s in self.spaced if s.checks_drift]
+        self.home = {c.name: self.segment_of(c.start, c.segment) for c in self.checks}
+        self._loops = None
+
+    def loop_bounds(self) -> Dict[str, Tuple]:
+        """Return each loop's (member counters, planned iterations, while-loop) (5.2).
+
+        Read from the tasks once the loop pre-processor has set their bounds (after bind).
+        """
+        if self._loops is None:
+            table: Dict[str, Tuple] = {}
+            for t in self.tasks:
+                if getattr(t, 'loop', None) is None or not isinstance(t.state, RobotStep):
+                    continue
+                members, _, linked = table.get(t.loop, ((), None, None))
+                if t.name == t.loop:
+                    linked = t.state.linked
+                planned = None if t.repeat is None else t.repeat[1]
+                table[t.loop] = (members + (t.state.counter,), planned, linked)
+            if any(c.name not in table for c in self.checks):
+                return table            # not pre-processed yet: do not keep it
+            self._loops = table
+        return self._loops
+
+    def ended(self, world: World, name: str) -> bool:
+        """Tell whether a loop has done its planned iterations (or its while-loop has)."""
+        table = self.loop_bounds()
+        for _ in range(len(table) + 1):         # the while links form no cycle (loops.py)
+            if name not in table:
+                return False
+            members, planned, linked = table[name]
+            if planned is not None:
+                return all(world.get(m, 0) >= planned for m in members)
+            if linked is None:
+                return False
+            name = linked
+        return False
+
+    def in_force(self, world: World, x: float,
+                 segments: Optional[set] = None) -> List[RobotStep]:
+        """Return the drift-spaced loops whose budget holds at x: past from, not ended.
+
+        A loop's budget is in force from its ``from`` (where its first check is due) until
+        it has done its planned iterations, or the loop it runs ``while`` has; ``segments``
+        keeps those of these route segments only.
+        """
+        return [c for c in self.checks
+                if (segments is None or self.home[c.name] in segments)
+                and x > world.get(c.check_at, c.start) - 1e-9
+                and not self.ended(world, c.name)]
 
     def loop_state(self, world: World, names=()) -> Tuple:
         """Return what must recur for a piece to repeat (drift, head, loop phases).
 
         The phase of a position-spaced loop in the piece is its next position less the
-        current one.
+        current one; the drift of the wall-check loops in force in the piece's segments is
+        where each last checked less the current position and the worst bound since.
         """
         p = world.get('position')
-        phase, drifting = [], False
-        for s in getattr(self, 'spaced', []):
+        phase, segments = [], set()
+        for s in self.spaced:
             if s.name not in names:
                 continue
-            drifting = drifting or self.segment_of(s.start, s.segment) in self.budgets
+            segments.add(self.segment_of(s.start, s.segment))
             if s.spacing[0] == 'fixed':
                 phase.append(round(s.start + world.get(s.counter, 0) * s.spacing[1] - p, 5))
-            else:
-                phase.append(round(world.get('check_at', p) - p, 5))
-        drift = (round(world.get('drift', 0.0), 5), world.get('bmax', 0.0)) if drifting else ()
-        return (*drift, world.get('head'), *phase)
+        drift = []
+        for c in self.in_force(world, p, segments):
+            drift += [round(world.get(c.check_at, p) - p, 5), world.get(c.worst, 0.0)]
+        return (len(drift), *drift, world.get('head'), *phase)
 
-    def drift(self, world: World, v: float, x: float) -> float:
-        """Bound on the lateral drift at x since the last check (Figure 2.16), driving at v.
+    def drift(self, world: World, check: RobotStep, v: float, x: float) -> float:
+        """Bound on the lateral drift at x since the loop's last check (Figure 2.16), at v.
 
-        The worst bound of the speeds driven since the check, times the distance: at one
-        speed exactly Figure 2.16's bound, and never less than the sum over the stretches.
+        The worst bound of the speeds driven since the check (before the first: since the
+        loop's ``from``), times the distance: at one speed exactly Figure 2.16's bound, and
+        never less than the sum over the stretches.
         """
         p = world.get('position')
-        worst = max(world.get('bmax', 0.0), self.bound[v] if x > p + 1e-9 else 0.0)
-        return worst * max(0.0, x - world.get('check_at', p))
+        worst = max(world.get(check.worst, 0.0), self.bound[v] if x > p + 1e-9 else 0.0)
+        return worst * max(0.0, x - world.get(check.check_at, check.start))
 
-    def budget_for(self, step: 'RobotStep', x: float) -> Optional[float]:
-        """Return the drift budget a step's transition must keep (its segment's checks)."""
-        return self.budgets.get(self.segment_of(x, step.segment))
+    def within_budgets(self, world: World, step: RobotStep, v: float, x: float) -> bool:
+        """Tell whether x at v keeps the step's segment's checks in force within budget.
+
+        Each drift-spaced loop has its own budget, its ``{drift: e}``.
+        """
+        if not self.checks:
+            return True
+        return all(self.drift(world, c, v, x) <= c.spacing[1] + 1e-9
+                   for c in self.in_force(world, x, {self.segment_of(x, step.segment)}))
 
     def segment_of(self, x: float, given: Optional[int]) -> int:
         """Return the route segment holding position x (or the task's own)."""
@@ -311,8 +369,7 @@ class RobotDomain(PhysicsDomain):
         p = world.get('position')
         v = world.get('speed', 0.0) or self.speeds[-1]
         x = min(o[1] for o in options)
-        budget = self.budget_for(s, x)
-        if budget is not None and self.drift(world, v, x) > budget + 1e-9:
+        if not self.within_budgets(world, s, v, x):
             return None
         turn = 0.0 if s.head is None else abs(s.head - world.get('head'))
         return max(0.0, x - p) / v - turn / self.head_rate
@@ -347,8 +404,11 @@ class RobotDomain(PhysicsDomain):
         return {'route': self.route} if self.route is not None else {}
 
     def describe_world(self, world: World) -> str:
-        return (f'position {world.get("position"):.4g} m, head {world.get("head"):.4g} rad, '
-                f'drift {world.get("drift", 0.0):.3g} m, speed {world.get("speed", 0.0):g}')
+        p = world.get('position')
+        drift = max((self.drift(world, c, 0.0, p) for c in self.in_force(world, p)),
+                    default=0.0)
+        return (f'position {p:.4g} m, head {world.get("head"):.4g} rad, '
+                f'drift {drift:.3g} m, speed {world.get("speed", 0.0):g}')
 
 
 def _robot_file(spec: Mapping, fail):
@@ -440,8 +500,7 @@ def build(doc: Mapping, start: Mapping, fail) -> RobotDomain:
         fail('start.head', f'must be a direction within +-{limit:.4g} rad, got {h0!r}')
     t0 = start.get('time', 0.0)
     t0 = float(t0) if is_number(t0) else 0.0
-    world = World({'position': float(p0), 'head': float(h0), 'drift': 0.0, 'speed': 0.0,
-                   'check_at': float(p0), 'bmax': 0.0},
+    world = World({'position': float(p0), 'head': float(h0), 'speed': 0.0},
                   {'position': t0, 'head': t0})
     return RobotDomain(world, values, bound, math.radians(float(rate)), strategy,
                        None if route is None else dict(route), limit)
@@ -471,8 +530,11 @@ def state(task: Mapping, domain: RobotDomain, fail) -> RobotStep:
         if not isinstance(do, Mapping):
             fail('do', "must be a mapping (the interpreter's instruction and parameters)")
         _plain(do, 'do', fail)
-    spacing, start = None, domain.initial_world.get('position')
+    spacing, start, linked = None, domain.initial_world.get('position'), None
     repeat = task.get('repeat')
+    if isinstance(repeat, Mapping) and isinstance(repeat.get('while'), Mapping) and \
+            isinstance(repeat['while'].get('loop'), str):
+        linked = repeat['while']['loop']        # checked with the loop (loops.py)
     if isinstance(repeat, Mapping) and isinstance(repeat.get('when'), Mapping):
         change = repeat['when'].get('change')
         if isinstance(change, Mapping) and change.get('property') == 'position':
@@ -485,4 +547,4 @@ def state(task: Mapping, domain: RobotDomain, fail) -> RobotStep:
                 start = float(repeat['from'])
     return RobotStep(str(task.get('name')), None if head is None else float(head),
                      None if position is None else float(position), spacing, float(start),
-                     segment, None if do is None else dict(do))
+                     segment, None if do is None else dict(do), linked)

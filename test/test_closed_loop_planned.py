@@ -1,0 +1,94 @@
+"""The real chain closed-loop on the pure-Python simulator: plans, not a fixture, drive the robot.
+
+Route planner -> plan instantiator -> task scheduler (``solve``) -> compiler -> executor, all
+through their Python APIs, as the nodes chain them (docs/pipeline.md); the simulator's truth
+is only read here, to check where the robot ended. The itineraries are the scheduler's for
+the instantiated problems (docs/instantiator.md, docs/interpreter.md).
+"""
+
+from dataclasses import replace
+import math
+
+from interpret_fixtures import plan_route
+import pytest
+
+from bumpers_ros.instantiate import instantiate, load_library
+from bumpers_ros.interpret import compile_schedule, Executor, RobotLimits
+from bumpers_ros.interpret.robot import run_simulation, SimulationRobot
+from bumpers_ros.paths import config_path
+from bumpers_ros.payload import decode, encode
+from bumpers_ros.schedule import parse_problem, solve
+from bumpers_ros.sim.model import robot_model
+from bumpers_ros.sim.simulation import Simulation
+from bumpers_ros.world.map import load_map
+from bumpers_ros.world.robot import load_robot
+
+pytestmark = pytest.mark.slow
+ROBOT = load_robot(config_path('robot.yaml'))
+MODEL = robot_model(ROBOT)
+LIBRARY = load_library(config_path('plan_library.yaml'))
+
+
+def planned(map_file, goal):
+    """Route, instantiate and schedule; return (map, route payload, bumpers/schedule/1)."""
+    m, route = plan_route(map_file, goal)
+    route = decode(encode('bumpers/route/1', **route), 'bumpers/route/1')
+    plans = instantiate(route, LIBRARY, ROBOT)
+    result = solve(parse_problem(plans.problem, 'planned'))
+    assert result.feasible, result.reason
+    return m, route, dict(result.to_json(), goal_id=route['goal_id'])
+
+
+def drive(map_file, goal, seed, amounts=None, world=None):
+    """Run the scheduler's itinerary; return (run, the executor, the simulation's world)."""
+    m, route, doc = planned(map_file, goal)
+    prog = compile_schedule(doc, route)
+    with Simulation(world or m, MODEL, seed=seed, amounts=amounts or {}) as sim:
+        ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(MODEL))
+        run = run_simulation(sim, ex, timeout=1200)
+        return run, ex, sim.world
+
+
+@pytest.mark.parametrize('seed, amount', [(3, -1.5), (3, 1.5), (0, None)])
+def test_second_left_reaches_the_lab_with_the_schedulers_itinerary(seed, amount):
+    run, ex, world = drive('maps/second_left.yaml', 'lab', seed,
+                           {'second_corridor': amount} if amount is not None else None)
+    lab = world.places['lab']
+    x, y, _ = run.final_truth
+    assert run.outcome.outcome == 'arrived', run.outcome
+    assert run.collisions == 0
+    assert math.hypot(x - lab.x, y - lab.y) <= 0.5, (run.final_truth, lab)
+    # the looks to the left counted both openings and the second moved the route
+    ev = [e for e in ex.events if e['kind'] == 'opening']
+    assert ev and ev[0]['group'] == 'second_corridor'
+    if amount is not None:
+        assert ex.amounts['second_corridor'] == pytest.approx(amount, abs=0.6)
+
+
+def test_hall_132_stops_before_the_far_wall_with_the_schedulers_itinerary():
+    run, ex, world = drive('maps/hall_132.yaml', 'end', 4)
+    far = [w for w in world.walls if w.id == 'far_wall'][0].points[0][0]
+    x = run.final_truth[0]
+    assert run.outcome.outcome == 'arrived' and run.collisions == 0, run.outcome
+    # the goal lies 1 m before the far wall, which moves with it (maps/hall_132.yaml); the
+    # looks ahead saw the wall, and the robot stopped within the stop band of the goal
+    assert any(e['kind'] == 'far_wall' for e in ex.events)
+    assert 1.0 - 0.5 <= far - x <= 1.0 + 0.5, (far, x)
+
+
+def test_a_corridor_beyond_the_maps_bounds_ends_in_plan_failed_stopped_without_collision():
+    nominal = load_map('maps/second_left.yaml')
+    # the true world: the second corridor 2.5 m further than the map's upper bound allows
+    g = nominal.group('second_corridor')
+    moved = nominal.with_amounts({'second_corridor': g.range[1]})
+    world = replace(moved, walls=tuple(
+        replace(w, points=tuple((p[0] + 2.5 if 21.0 < p[0] < 28.5 and p[1] >= 3.0 else p[0],
+                                 p[1]) for p in w.points)) for w in moved.walls),
+        uncertain=(), amounts={})
+    run, ex, _ = drive('maps/second_left.yaml', 'lab', 3, world=world)
+    assert run.outcome.outcome == 'plan_failed', run.outcome
+    # the plan's contingency: the looks to the left passed the window without the corridor
+    assert run.outcome.reason == 'corridor not seen within its bounds'
+    assert any(e['kind'] == 'contingency' for e in ex.events)
+    assert run.collisions == 0
+    assert ex.robot.sim.drive.speed == 0.0 and not ex.drive_on
