@@ -14,4 +14,7 @@ simulator:
     sonar_rate: 0.0           # periodic pings per second of sim time; 0 = only on /robot/ping
     state_rate: 20.0          # Hz (sim time) of /robot/joint_states, /sim/ground_truth and
                               # /sim/true_joint_states; at most once a wall_period tick
-    wall_period: 0.01         # s of wall time between simulation ticks (each runs rtf * period of sim)
+    wall_period: 0.004        # s of wall time between simulation ticks (each runs rtf * period of sim);
+                              # commands apply and counters go out once a tick, so at RTF 20 a
+                              # tick of 0.01 s (0.2 s of sim) lagged the interpreter's servo enough
+                              # to put second_left's turn into a wall (seeds 0, 3)

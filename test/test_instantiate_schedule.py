@@ -1,8 +1,8 @@
 """Instantiated problems handed to the real scheduler (robot domain, loops): feasible schedules.
 
 second_left's hallway segment gives the blocks of config/problems/second_left_hallway.yaml;
-hall_132, second_left and seeded office routes: every segment gets a plan and the whole
-route's problem is solved.
+hall_132, second_left, the two hallway maps of the route planner's tests and seeded office
+routes: every segment gets a plan and the whole route's problem is solved.
 """
 
 import copy
@@ -102,7 +102,9 @@ def test_second_left_hallway_schedules_like_the_reference_problem():
 
 
 @pytest.mark.parametrize('name, a, b', [('second_left', 'start', 'lab'),
-                                        ('hall_132', 'start', 'end')])
+                                        ('hall_132', 'start', 'end'),
+                                        ('rooms_hall_l_turn', 'start', 'leg_end'),
+                                        ('three_branches_right', 'start', 'third')])
 def test_the_hallway_routes_are_planned_and_scheduled_whole(name, a, b):
     r = route(name, a, b)
     plans = instantiate(r, LIBRARY, ROBOT)

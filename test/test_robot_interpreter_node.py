@@ -149,9 +149,11 @@ def test_a_simulator_restart_ends_the_running_goal_with_the_robot_stopped(nodes,
     assert ros.wait_for(lambda: _results(results, 'g-restart'), 30), nodes.output(interp)
     res = _results(results, 'g-restart')[-1]
     assert res['outcome'] == 'plan_failed' and 'restarted' in res['reason'], res
+    # the new run's robot stays at its start: the interpreter drove nothing more
     truth.clear()
-    ros.spin_for(2.0)
-    assert truth and truth[-1].pose.pose.position.x == pytest.approx(3.0, abs=0.01)
+    assert ros.wait_for(lambda: len(truth) > 5, 30)
+    ros.spin_for(1.0)
+    assert truth[-1].pose.pose.position.x == pytest.approx(3.0, abs=0.01)
     assert interp.poll() is None
 
 

@@ -96,7 +96,7 @@ class RobotInterpreter(BumpersNode):
         self.cmd_pub = self.create_publisher(JointState, '/robot/cmd', 10)
         self.ping_pub = self.create_publisher(Empty, '/robot/ping', 10)
         self.program_pub = self.create_publisher(String, '/bumpers/program', LATCHED)
-        self.status_pub = self.create_publisher(String, '/bumpers/status', 10)
+        self.status_pub = self.create_publisher(String, '/bumpers/status', LATCHED)
         self.result_pub = self.create_publisher(String, '/bumpers/result', LATCHED)
         self.pose_pub = self.create_publisher(PoseStamped, '/bumpers/belief_pose', 10)
         self.marker_pub = self.create_publisher(MarkerArray, '/robot_interpreter/sonar', 10)
