@@ -16,8 +16,8 @@
 One goal runs at a time: a schedule for another goal id while one runs is **refused** (result
 ``refused`` with the reason; the running goal goes on). A schedule for a goal id already
 finished is ignored (latched topics replay). Nothing received can stop the node: a malformed
-message is logged, published on ``/bumpers/events`` and ignored. When the robot's clock
-jumps back (the simulator restarted) the running goal ends in ``plan_failed``, robot stopped.
+message is logged, published on ``/bumpers/events`` and ignored. When the robot's clock or
+encoder goes back (the simulator restarted) the running goal ends in ``plan_failed``, stopped.
 A latched schedule published before this interpreter started (it was restarted) is not run
 (event ``stale_schedule``): that goal may have been driven already; send the goal again.
 """
@@ -48,6 +48,7 @@ RESULT_SCHEMA = 'bumpers/result/1'
 FRAME = 'map'
 MAX_FINISHED = 100
 CLOCK_JUMP = 0.5       # s: counters stamped this much earlier than the last = a restart
+ENCODER_JUMP = 0.2     # m: an encoder this much below the last = a restart (it only counts up)
 
 
 class TopicRobot:
@@ -114,6 +115,7 @@ class RobotInterpreter(BumpersNode):
         self.finished: Deque[str] = deque(maxlen=MAX_FINISHED)
         self.heads: Deque[Tuple[float, float]] = deque(maxlen=200)
         self.last_stamp: Optional[float] = None
+        self.last_encoder = 0.0
         self.started_ns = time.time_ns()        # a schedule sent before this is stale
         rate = float(self.get_parameter('status_rate').value)
         self.create_timer(1.0 / max(rate, 0.1), self._publish_status)
@@ -189,8 +191,10 @@ class RobotInterpreter(BumpersNode):
         if not all(math.isfinite(v) for v in (enc, steer, head)):
             return
         stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        jumped = self.last_stamp is not None and stamp < self.last_stamp - CLOCK_JUMP
-        previous, self.last_stamp = self.last_stamp, stamp
+        # a new robot run (the simulator restarted): its clock or its encoder went back
+        jumped = self.last_stamp is not None and (
+            stamp < self.last_stamp - CLOCK_JUMP or enc < self.last_encoder - ENCODER_JUMP)
+        previous, self.last_stamp, self.last_encoder = self.last_stamp, stamp, enc
         if jumped:
             self.heads.clear()
         self.heads.append((stamp, head))
@@ -200,8 +204,8 @@ class RobotInterpreter(BumpersNode):
         if jumped:
             # the robot restarted (a new simulator run): its counters and clock began again,
             # so the running program's belief means nothing any more; end the goal
-            ex.fail(f'the robot restarted: its clock went back from {previous:.1f} s to '
-                    f'{stamp:.1f} s and its counters were reset')
+            ex.fail(f'the robot restarted: its counters were reset (clock {previous:.1f} s '
+                    f'-> {stamp:.1f} s, encoder back to {enc:.2f} m)')
             self._step()
             return
         ex.on_counters(stamp, enc, steer, head)
