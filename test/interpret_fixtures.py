@@ -10,13 +10,26 @@ times are rough (distance / speed); the tests only need their shape.
 import math
 from typing import Any, Dict, List
 
+from bumpers_ros.interpret import compile_schedule, Executor, RobotLimits
 from bumpers_ros.interpret.geometry import WallSet
+from bumpers_ros.interpret.robot import run_simulation, SimulationRobot
 from bumpers_ros.route import RoutePlanner
+from bumpers_ros.sim.model import robot_model
+from bumpers_ros.sim.simulation import Simulation
 from bumpers_ros.world.map import load_map
 from bumpers_ros.world.robot import load_robot
 
 FAST, MEDIUM, SLOW = 0.3048, 0.12192, 0.06096
 RIGHT45, LEFT90 = -math.pi / 4, math.pi / 2
+
+
+def run_itinerary(m, route, doc, seed: int, amounts=None, world=None, timeout: float = 900):
+    """Compile an itinerary and run it on the pure simulator: (run, executor, true world)."""
+    model = robot_model(load_robot('config/robot.yaml'))
+    prog = compile_schedule(doc, route)
+    with Simulation(world or m, model, seed=seed, amounts=amounts or {}) as sim:
+        ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(model))
+        return run_simulation(sim, ex, timeout=timeout), ex, sim.world
 
 
 def plan_route(map_file: str, goal: str, start=None, goal_id: str = 'test-goal'):

@@ -7,27 +7,17 @@ the executor; the simulator's truth is only read here, to check where the robot 
 from dataclasses import replace
 import math
 
-from interpret_fixtures import itinerary, plan_route
+from interpret_fixtures import itinerary, plan_route, run_itinerary
 import pytest
 
-from bumpers_ros.interpret import compile_schedule, Executor, RobotLimits
-from bumpers_ros.interpret.robot import run_simulation, SimulationRobot
-from bumpers_ros.sim.model import robot_model
-from bumpers_ros.sim.simulation import Simulation
-from bumpers_ros.world.robot import load_robot
 
 pytestmark = pytest.mark.slow
-MODEL = robot_model(load_robot('config/robot.yaml'))
 
 
 def drive(map_file, goal, seed, amounts=None, world=None):
     """Plan, compile, run; return (run, the executor, the simulation's true world)."""
     m, route = plan_route(map_file, goal)
-    prog = compile_schedule(itinerary(route, m), route)
-    with Simulation(world or m, MODEL, seed=seed, amounts=amounts or {}) as sim:
-        ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(MODEL))
-        run = run_simulation(sim, ex, timeout=900)
-        return run, ex, sim.world
+    return run_itinerary(m, route, itinerary(route, m), seed, amounts, world)
 
 
 @pytest.mark.parametrize('seed, amount', [(2, -1.5), (2, 1.5), (5, None)])

@@ -9,23 +9,18 @@ the instantiated problems (docs/instantiator.md, docs/interpreter.md).
 from dataclasses import replace
 import math
 
-from interpret_fixtures import plan_route
+from interpret_fixtures import plan_route, run_itinerary
 import pytest
 
 from bumpers_ros.instantiate import instantiate, load_library
-from bumpers_ros.interpret import compile_schedule, Executor, RobotLimits
-from bumpers_ros.interpret.robot import run_simulation, SimulationRobot
 from bumpers_ros.paths import config_path
 from bumpers_ros.payload import decode, encode
 from bumpers_ros.schedule import parse_problem, solve
-from bumpers_ros.sim.model import robot_model
-from bumpers_ros.sim.simulation import Simulation
 from bumpers_ros.world.map import load_map
 from bumpers_ros.world.robot import load_robot
 
 pytestmark = pytest.mark.slow
 ROBOT = load_robot(config_path('robot.yaml'))
-MODEL = robot_model(ROBOT)
 LIBRARY = load_library(config_path('plan_library.yaml'))
 
 
@@ -42,11 +37,7 @@ def planned(map_file, goal):
 def drive(map_file, goal, seed, amounts=None, world=None):
     """Run the scheduler's itinerary; return (run, the executor, the simulation's world)."""
     m, route, doc = planned(map_file, goal)
-    prog = compile_schedule(doc, route)
-    with Simulation(world or m, MODEL, seed=seed, amounts=amounts or {}) as sim:
-        ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(MODEL))
-        run = run_simulation(sim, ex, timeout=1200)
-        return run, ex, sim.world
+    return run_itinerary(m, route, doc, seed, amounts, world, timeout=1200)
 
 
 @pytest.mark.parametrize('seed, amount', [(3, -1.5), (3, 1.5), (0, None)])
