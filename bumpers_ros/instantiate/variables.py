@@ -10,15 +10,11 @@ deadline. Positions are metres along the route from its start.
 import math
 from typing import Any, Dict, List, Mapping, Optional, Sequence
 
+from bumpers_ros.sim.tricycle import wrap
 from bumpers_ros.world.robot import RobotConfig
 
 SIDE_SIGN = {'left': 1.0, 'right': -1.0}
 UNBOUNDED = 1e6             # m: the drift budget before the route's is known
-
-
-def wrap(angle: float) -> float:
-    """Wrap an angle into [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def robot_figures(robot: RobotConfig) -> Dict[str, Any]:

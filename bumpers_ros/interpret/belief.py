@@ -14,7 +14,8 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from bumpers_ros.interpret.geometry import WallSet, wrap
+from bumpers_ros.interpret.geometry import WallSet
+from bumpers_ros.sim.tricycle import advance, TricyclePose, wrap
 
 
 @dataclass
@@ -91,16 +92,13 @@ class Belief:
         if ds:
             L = s.wheelbase
             alpha = steering + self.beta
+            moved = advance(TricyclePose(self.x, self.y, self.yaw), ds, alpha, L)
             half = 0.5 * L
             c, sn = math.cos(self.yaw), math.sin(self.yaw)
-            rx, ry = self.x - half * c, self.y - half * sn
             dth = ds * math.sin(alpha) / L
             mid = self.yaw + 0.5 * dth
             dr = ds * math.cos(alpha)
-            rx += dr * math.cos(mid)
-            ry += dr * math.sin(mid)
             th = self.yaw + dth
-            nx, ny = rx + half * math.cos(th), ry + half * math.sin(th)
             # Jacobian of the motion (midpoint rule, numerically small terms kept simple)
             F = np.eye(4)
             F[0, 2] = -dr * math.sin(mid) + half * (sn - math.sin(th))
@@ -120,7 +118,7 @@ class Belief:
             Q[2, 2] = s.drift_per_m ** 2 * a + s.knock_per_m * a * knock ** 2
             Q[3, 3] = (s.beta_walk * s.step) ** 2 * a   # lasting unpulsed steps
             self.P = F @ self.P @ F.T + Q
-            self.x, self.y, self.yaw = nx, ny, wrap(th)
+            self.x, self.y, self.yaw = moved.x, moved.y, moved.theta
         self.history.append((stamp, self.state))
         if len(self.history) > 400:
             del self.history[:200]

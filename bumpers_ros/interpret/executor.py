@@ -19,8 +19,9 @@ from typing import Any, Callable, Dict, List, Optional, Protocol, Sequence, Tupl
 import numpy as np
 
 from bumpers_ros.interpret.belief import Belief, BeliefSettings, no_echo
-from bumpers_ros.interpret.geometry import Polyline, pure_pursuit, WallSet, wrap
+from bumpers_ros.interpret.geometry import Polyline, pure_pursuit, WallSet
 from bumpers_ros.interpret.program import Instruction, instruction_text, Loop, Program
+from bumpers_ros.sim.tricycle import wrap
 from bumpers_ros.world.map import Map
 
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}

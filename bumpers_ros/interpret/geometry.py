@@ -12,14 +12,10 @@ from typing import List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import shapely
 
+from bumpers_ros.sim.tricycle import wrap
 from bumpers_ros.world.map import Map
 
 Point2 = Tuple[float, float]
-
-
-def wrap(angle: float) -> float:
-    """Wrap an angle into [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 class WallSet:

@@ -89,13 +89,18 @@ def run_dead_reckoning(map_name, seed):
             sim.command(steering=round(pure_pursuit(b.x, b.y, b.yaw, (x, y), model.wheelbase,
                                                     model.steer_limit) / model.steer_step)
                         * model.steer_step)
-        sim.command(drive=0.0)
-        sim.run(2.0)
-        p = sim.truth().pose
-        g = sim.world.places[goal]
-        err = math.hypot(p.x - g.x, p.y - g.y)
-        return ('collided' if collided else ('ok' if err <= 0.5 else 'missed'), err, sim.time,
-                0.0, route['length'])
+        return _stop_and_score(sim, goal, collided, route)
+
+
+def _stop_and_score(sim, goal, collided, route):
+    """Drive off, let the coast end, and score a baseline run against the true goal."""
+    sim.command(drive=0.0)
+    sim.run(2.0)
+    p = sim.truth().pose
+    g = sim.world.places[goal]
+    err = math.hypot(p.x - g.x, p.y - g.y)
+    return ('collided' if collided else ('ok' if err <= 0.5 else 'missed'), err, sim.time,
+            0.0, route['length'])
 
 
 def run_wall_follower(map_name, seed):
@@ -137,13 +142,7 @@ def run_wall_follower(map_name, seed):
                     phase = 3
             if phase == 3:
                 break
-        sim.command(drive=0.0)
-        sim.run(2.0)
-        p = sim.truth().pose
-        g = sim.world.places[goal]
-        err = math.hypot(p.x - g.x, p.y - g.y)
-        return ('collided' if collided else ('ok' if err <= 0.5 else 'missed'), err, sim.time,
-                0.0, route['length'])
+        return _stop_and_score(sim, goal, collided, route)
 
 
 def _rss_kib(pid: int) -> int:
