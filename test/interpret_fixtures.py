@@ -39,7 +39,8 @@ def plan_route(map_file: str, goal: str, start=None, goal_id: str = 'test-goal')
     planner = RoutePlanner(m, robot.radius, robot.d_max)
     g = m.resolve_place(goal)
     s = start or m.robot_start
-    return m, planner.plan((s[0], s[1]), (g[0], g[1])).payload(goal_id)
+    yaw = s[2] if len(s) > 2 else None
+    return m, planner.plan((s[0], s[1]), (g[0], g[1]), start_yaw=yaw).payload(goal_id)
 
 
 def route_summary(route: Dict[str, Any], m) -> Dict[str, Any]:
@@ -56,7 +57,9 @@ def route_summary(route: Dict[str, Any], m) -> Dict[str, Any]:
         acc += s['length']
     st = route['path'][0]
     return {'goal_id': route['goal_id'], 'map': route['map'],
-            'start': {'x': st[0], 'y': st[1], 'yaw': route['segments'][0]['entry']['yaw']},
+            'start': {'x': st[0], 'y': st[1],
+                      'yaw': route['segments'][0]['entry']['yaw']
+                      if route.get('start_yaw') is None else route['start_yaw']},
             'goal': {'x': route['goal'][0], 'y': route['goal'][1]}, 'segments': segs}
 
 

@@ -132,8 +132,11 @@ def route_summary(route: Mapping, shifts: Optional[Mapping[int, float]] = None) 
         }))
     first, last = segs[0]['entry'], segs[-1]['exit']
     goal = route['goal']
+    # the robot's own heading at the start when the route has it (the first leg's otherwise)
+    yaw = route.get('start_yaw')
+    yaw = first['yaw'] if isinstance(yaw, bool) or not isinstance(yaw, (int, float)) else yaw
     return {'goal_id': route.get('goal_id', ''), 'map': route.get('map', ''),
-            'start': _num({'x': first['x'], 'y': first['y'], 'yaw': first['yaw']}),
+            'start': _num({'x': first['x'], 'y': first['y'], 'yaw': yaw}),
             'goal': _num({'x': goal[0], 'y': goal[1], 'yaw': last['yaw']}),
             'length': _num(float(route.get(
                 'length', starts[-1]['nominal'] + float(segs[-1]['length'])))),

@@ -86,8 +86,13 @@ class Belief:
         self.x, self.y, self.yaw, self.beta = float(v[0]), float(v[1]), wrap(float(v[2])), \
             float(v[3])
 
-    def predict(self, ds: float, steering: float, stamp: float) -> None:
-        """Roll ``ds`` m of encoder travel at the counter's steering angle (tricycle model)."""
+    def predict(self, ds: float, steering: float, stamp: float,
+                along_var: float = 0.0) -> None:
+        """Roll ``ds`` m of travel at the counter's steering angle (tricycle model).
+
+        ``ds`` is the encoder's travel, plus the coast the executor expects while the motor is
+        off (the encoder does not count it, 2.2.1); ``along_var`` (m^2) is that part's doubt.
+        """
         s = self.settings
         if ds:
             L = s.wheelbase
@@ -108,7 +113,13 @@ class Belief:
             F[0, 3] = -ds * math.sin(alpha) * math.cos(mid) - half * math.sin(th) * dth_db
             F[1, 3] = -ds * math.sin(alpha) * math.sin(mid) + half * math.cos(th) * dth_db
             a = abs(ds)
-            along = (s.slip_sd * a) ** 2 + 1e-6 * a
+            # the slip is a per-run bias: its error grows with the distance since the last
+            # fix along the way (sd = slip_sd x distance), not as white noise
+            c2, s2 = math.cos(mid), math.sin(mid)
+            sd_along = math.sqrt(max(c2 * c2 * self.P[0, 0] + 2 * c2 * s2 * self.P[0, 1]
+                                     + s2 * s2 * self.P[1, 1], 0.0))
+            along = 2.0 * s.slip_sd * sd_along * a + (s.slip_sd * a) ** 2 + 1e-6 * a + \
+                along_var
             side = s.lateral_sd ** 2 * a
             Q = np.zeros((4, 4))
             Q[0, 0] = along * math.cos(mid) ** 2 + side * math.sin(mid) ** 2

@@ -25,6 +25,7 @@ from bumpers_ros.sim.tricycle import wrap
 from bumpers_ros.world.map import Map
 
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
+EXTENSION_STEP = 0.15       # m between the looks of a loop that runs on to its window's end
 
 
 class RobotInterface(Protocol):
@@ -53,6 +54,8 @@ class RobotLimits:
     d_max: float = 2.591
     half_angle: float = math.radians(10.0)
     rays: int = 21
+    surfaces: Dict[str, float] = field(default_factory=lambda: {'tile': 0.3})
+    coast_spread: float = 0.1       # relative sd of one coast's length
 
     @classmethod
     def from_model(cls, m) -> 'RobotLimits':
@@ -60,7 +63,8 @@ class RobotLimits:
         decel = min(s.coast_deceleration for s in m.surfaces.values())
         return cls(m.wheelbase, m.radius, tuple(m.speeds), m.acceleration, decel,
                    m.steer_limit, m.steer_step, m.head_rate, m.d_max, m.sonar_half_angle,
-                   m.sonar_rays)
+                   m.sonar_rays, {k: v.coast_deceleration for k, v in m.surfaces.items()},
+                   m.coast_spread)
 
 
 @dataclass
@@ -95,6 +99,7 @@ class _Frame:
     watch: Optional['_Watch'] = None
     contingency: bool = False
     iter_encoder: float = 0.0
+    extended: bool = False          # iterations spent: looking on to the window's end
 
 
 @dataclass
@@ -166,6 +171,10 @@ class Executor:
         self.path_scale = 1.0
         self.autocorrect = 0.1        # m between servo corrections while an op blocks
         self._corrected_at = 0.0
+        self.landmark_encoder = 0.0     # encoder reading when the last landmark was seen
+        self.seen_events: set = set()   # the UNTIL events already seen (_event_key)
+        self.wheel_speed = 0.0          # m/s the wheel is expected to turn (the drive model)
+        self.coast_length = 0.0         # m the current coast is expected to run (uncounted)
         self._follow(0)
 
     # --- feedback from the robot -------------------------------------------------------
@@ -173,9 +182,12 @@ class Executor:
         """Take the robot's counters (joint_states): move the belief by the encoder."""
         if self.t0 is None:
             self.t0 = stamp
-            self.encoder0 = encoder
+            self.encoder0 = self.landmark_encoder = encoder
         if self.encoder is not None:
-            self.belief.predict(encoder - self.encoder, self.steer_counter, stamp)
+            coast = self._coast(stamp)
+            var = self.lim.coast_spread ** 2 * coast * self.coast_length
+            self.belief.predict(encoder - self.encoder + coast, self.steer_counter, stamp,
+                                along_var=var)
         else:
             self.belief.predict(0.0, steering, stamp)
         self.encoder, self.steer_counter, self.head_counter = encoder, steering, head
@@ -189,6 +201,38 @@ class Executor:
         if not self.trace or math.hypot(self.trace[-1][0] - self.belief.x,
                                         self.trace[-1][1] - self.belief.y) > 0.05:
             self.trace.append((self.belief.x, self.belief.y, stamp))
+
+    def _coast(self, stamp: float) -> float:
+        """Travel the encoder will not count since the last counters: the coast (2.2.1).
+
+        The wheel's speed follows the drive model (ramped at the acceleration while powered,
+        slowed at the floor's coasting rate once off); while the motor is off, what it covers
+        is added to the belief, as the seed's robot must guess how far it coasted.
+        """
+        dt = max(stamp - (self.now if self.now is not None else stamp), 0.0)
+        v = self.wheel_speed
+        if self.drive_on:
+            target = self.speed
+            rate = self.lim.acceleration
+            self.wheel_speed = min(v + rate * dt, target) if v < target else \
+                max(v - rate * dt, target)
+            return 0.0
+        if v <= 0.0:
+            return 0.0
+        decel = self.lim.surfaces.get(self.map.surface_at(self.belief.x, self.belief.y),
+                                      self.lim.coast_deceleration)
+        t = min(dt, v / max(decel, 1e-3))
+        self.wheel_speed = max(v - decel * t, 0.0)
+        return v * t - 0.5 * decel * t * t
+
+    def _drive(self, on: bool) -> None:
+        """Switch the drive on at the set speed or off (the coast starts: see _coast)."""
+        if not on and self.drive_on:
+            decel = self.lim.surfaces.get(self.map.surface_at(self.belief.x, self.belief.y),
+                                          self.lim.coast_deceleration)
+            self.coast_length = self.wheel_speed ** 2 / (2.0 * max(decel, 1e-3))
+        self.drive_on = bool(on)
+        self.robot.command(drive=self.speed if self.drive_on else 0.0)
 
     def on_reading(self, r: Reading) -> None:
         """One sonar reading: correct the belief, feed the loop events, unblock a measure."""
@@ -290,7 +334,7 @@ class Executor:
             if self._loop_over(f):
                 continue
             f.i = 0
-            if f.loop.every:
+            if f.loop.every and not f.extended:
                 # WHEN (CHANGE 'position d): the next iteration starts d after this one did
                 due = max(f.iter_encoder + f.loop.every, self.encoder)
                 f.iter_encoder = due
@@ -299,6 +343,11 @@ class Executor:
         return None
 
     def _enter(self, loop: Loop) -> None:
+        if loop.until and _event_key(loop.until) in self.seen_events:
+            # the scheduler split one loop in two (the bounded run and its remainder, 5.3):
+            # the event the first one ended on is the second's too
+            self.log(f'loop (segment {loop.segment}) skipped: its event was seen already')
+            return
         watch = _Watch(dict(loop.until)) if loop.until else None
         frame = _Frame(loop.body, loop, started_at=self.now or 0.0, watch=watch,
                        iter_encoder=self.encoder or 0.0)
@@ -335,6 +384,13 @@ class Executor:
             if f.watch is None:
                 self.stack.pop()
                 return True
+            if self._continued_by_next(f):
+                self.stack.pop()            # the remainder loop awaits the same event
+                return True
+            extension = self._extension(f)
+            if extension:
+                f.nodes = extension
+                return False
             self._contingency(len(self.stack) - 1,
                               f'{times[1]} iterations passed without {_event_name(f.watch)}')
             return True
@@ -347,13 +403,52 @@ class Executor:
             return True
         return False
 
+    def _continued_by_next(self, f: _Frame) -> bool:
+        """Tell whether the loop after ``f`` awaits the same event (a loop split in two, 5.3)."""
+        if len(self.stack) < 2 or f.watch is None:
+            return False
+        parent = self.stack[-2]
+        nxt = parent.nodes[parent.i] if parent.i < len(parent.nodes) else None
+        return isinstance(nxt, Loop) and bool(nxt.until) and \
+            _event_key(nxt.until) == _event_key(f.watch.until)
+
+    def _extension(self, f: _Frame) -> Optional[List[Instruction]]:
+        """Return the looks to run once the iterations are spent but the window is not (5.4).
+
+        The scheduler bounds a loop by its iterations at the planned spacing; the event may
+        still come anywhere up to the end of its window (plus the margin), so the robot keeps
+        driving and looking there, every ``EXTENSION_STEP`` m, before the contingency runs.
+        """
+        u = f.watch.until
+        _, hi = _window(u)
+        if hi is None or u.get('event') not in ('far_wall', 'opening') or \
+                self.position > hi + self._margin(u):
+            return None
+        head = 0.0 if u['event'] == 'far_wall' else SIDE_HEAD.get(u.get('side'), math.pi / 2)
+        if f.extended:
+            return f.nodes
+        f.extended = True
+        return [Instruction('set_drive', {'on': True}),
+                Instruction('wait', {'distance': EXTENSION_STEP}),
+                Instruction('measure_distance', {'head': head})]
+
+    def _margin(self, u: Dict[str, Any]) -> float:
+        """Return how far past its window an event may still come (m).
+
+        The plan's margin, or what the encoder's per-run slip bias may add up to since the last
+        landmark seen (3 sd), whichever is more.
+        """
+        run = (self.encoder or 0.0) - self.landmark_encoder
+        return max(float(u.get('margin', 0.5)),
+                   3.0 * self.belief.settings.slip_sd * max(run, 0.0))
+
     def _overdue(self, f: _Frame) -> str:
         if f.watch is None:
             return ''
         u = f.watch.until
         win = u.get('window')
         if isinstance(win, (list, tuple)) and len(win) == 2 and win[1] is not None:
-            margin = float(u.get('margin', 0.5))
+            margin = self._margin(u)
             if self.position > float(win[1]) + margin:
                 return (f'passed {float(win[1]) + margin:.2f} m along the route (the end of '
                         f'the window {float(win[0]):.2f}..{float(win[1]):.2f} m) without '
@@ -397,13 +492,17 @@ class Executor:
             side = u.get('side', 'left')
             if abs(wrap(r.head - SIDE_HEAD.get(side, math.pi / 2))) > math.radians(20):
                 return
-            limit = float(u.get('wall_distance', 2.0)) + float(u.get('depth', 0.5))
-            is_open = value > min(limit, self.lim.d_max - 0.05)
+            wall = float(u.get('wall_distance', 2.0))
+            limit = min(wall + float(u.get('depth', 0.5)), self.lim.d_max - 0.05)
+            is_open = value > limit
+            # closed only where the side wall is about where the plan has it (a slant of
+            # up to 20 deg): a cone that grazes a corridor's own walls is neither
+            is_closed = value < min(limit - 0.1, wall / math.cos(math.radians(20)) + 0.2)
             pos = self._position_at(r.stamp)
             lo = self._count_from(u)
             if is_open and not w.open_now:
                 w.open_now = True
-                if lo is None or pos >= lo - float(u.get('margin', 0.5)) - 1.0:
+                if lo is None or pos >= lo - self._margin(u) - 1.0:
                     w.count += 1
                     # the edge lies between the last closed look and this one
                     closed = w.detail.get('closed')
@@ -414,7 +513,7 @@ class Executor:
                         w.seen = True
                         w.detail = {'position': edge, 'stamp': r.stamp, 'head': r.head,
                                     'bracketed': bracketed, 'look': pos}
-            elif not is_open:
+            elif is_closed:
                 w.open_now = False
                 w.detail['closed'] = pos
         elif ev == 'far_wall':
@@ -477,6 +576,9 @@ class Executor:
     def _on_event(self, f: _Frame) -> None:
         w = f.watch
         ev = w.until.get('event')
+        self.seen_events.add(_event_key(w.until))
+        if ev in ('opening', 'far_wall'):
+            self.landmark_encoder = self.encoder or 0.0
         self.events.append({'kind': ev, **w.detail, 'position_now': self.position})
         if ev == 'opening':
             self._anchor_opening(w)
@@ -609,12 +711,10 @@ class Executor:
             if self.drive_on:
                 self.robot.command(drive=self.speed)
         elif op == 'set_drive':
-            self.drive_on = bool(a['on'])
-            self.robot.command(drive=self.speed if self.drive_on else 0.0)
+            self._drive(bool(a['on']))
         elif op == 'stop':
             was = self.speed if self.drive_on else 0.0
-            self.drive_on = False
-            self.robot.command(drive=0.0)
+            self._drive(False)
             coast = was / max(lim.coast_deceleration, 1e-3) * 1.3 + 0.1
             self.block = {'kind': 'wait', 'until': self.now + coast}
         elif op == 'set_head':
@@ -624,10 +724,9 @@ class Executor:
         elif op == 'set_steering':
             self._steer(_angle(a['angle']))
         elif op == 'home_steering':
-            self.drive_on = False
-            self.robot.command(drive=0.0)
-            self._steer(math.pi / 2, homing=True)
-            self.block = {'kind': 'homing', 'phase': 0, 'since': self.now}
+            self._drive(False)
+            # the wheel goes to its left stop once the robot has coasted to rest
+            self.block = {'kind': 'homing', 'phase': -1, 'since': self.now}
         elif op == 'measure_distance':
             if 'head' in a:
                 self._head(_angle(a['head']))
@@ -649,7 +748,8 @@ class Executor:
                 self.block = {'kind': 'travel', 'until': self.encoder + float(a['distance']),
                               'since': self.now, 'course': bool(a.get('course'))}
         elif op == 'follow':
-            self._follow(int(a['segment']))
+            k = int(a['segment'])
+            self._follow(k)
         elif op == 'stop_near_wall':
             self._head(_angle(a.get('head', 0.0)))
             self.block = {'kind': 'stop_near_wall', 'phase': 0, 'since': self.now,
@@ -662,8 +762,7 @@ class Executor:
                 self.speed = min(abs(float(a['speed'])), lim.speeds[-1])
             if not self.drive_on:           # a turn is driven: at a speed a turn allows
                 self.speed = min(self.speed, lim.speeds[1])
-                self.drive_on = True
-                self.robot.command(drive=self.speed)
+                self._drive(True)
             self.block = {'kind': 'turn', 'phase': 0, 'since': self.now,
                           'until': (self.encoder or 0.0) + max(float(a.get('after', 0.0)), 0.0),
                           'yaw': a.get('yaw'), 'angle': a.get('angle')}
@@ -705,6 +804,12 @@ class Executor:
         if kind in ('measure', 'stop_near_wall', 'scan'):
             return self._measure_step(b)
         if kind == 'homing':
+            if b['phase'] == -1:
+                if self.wheel_speed > 0.0 and now - b['since'] < 10.0:
+                    return False
+                self._steer(math.pi / 2, homing=True)
+                b['phase'], b['since'] = 0, now
+                return False
             if b['phase'] == 0:
                 if self.steer_counter >= self.lim.steer_limit - 1e-3:
                     b['phase'] = 1
@@ -742,8 +847,7 @@ class Executor:
             return False
         if kind == 'goal':
             if self._at_goal(b['tolerance']):
-                self.drive_on = False
-                self.robot.command(drive=0.0)
+                self._drive(False)
                 b['kind'] = 'wait'
                 b['until'] = now + self.speed / max(self.lim.coast_deceleration, 1e-3) * 1.3
                 return False
@@ -797,8 +901,7 @@ class Executor:
             b['phase'], b['since'] = 1, now
             return False
         if value <= b['distance']:
-            self.drive_on = False
-            self.robot.command(drive=0.0)
+            self._drive(False)
             self.events.append({'kind': 'wall_near', 'range': value,
                                 'position': self.position})
             self._anchor_wall(value)
@@ -981,8 +1084,7 @@ class Executor:
     def _finish(self, outcome: str, reason: str) -> None:
         if self.outcome is not None:
             return
-        self.drive_on = False
-        self.robot.command(drive=0.0)
+        self._drive(False)
         t = (self.now - self.t0) if (self.now is not None and self.t0 is not None) else 0.0
         dist = (self.encoder - self.encoder0) if self.encoder is not None else 0.0
         self.outcome = Outcome(outcome, reason, t, dist,
@@ -1080,6 +1182,12 @@ def _window(u: Dict[str, Any]) -> Tuple[Optional[float], Optional[float]]:
     if isinstance(w, (list, tuple)) and len(w) == 2:
         return (None if w[0] is None else float(w[0]), None if w[1] is None else float(w[1]))
     return None, None
+
+
+def _event_key(until: Dict[str, Any]) -> str:
+    """Return a loop event's identity: the same landmark awaited by two loops is one event."""
+    keep = ('event', 'side', 'n', 'window', 'at', 'distance')
+    return repr(sorted((k, repr(until.get(k))) for k in keep if k in until))
 
 
 def _event_name(w: _Watch) -> str:

@@ -110,8 +110,8 @@ class RoutePlannerNode(BumpersNode):
     def _plan(self, request, service: str):
         """Check the request, plan, and draw the route; None (and an event) if refused."""
         try:
-            start, goal = self._endpoints(request)
-            route = self.planner.plan(start, goal, float(request.tolerance))
+            start, goal, yaw = self._endpoints(request)
+            route = self.planner.plan(start, goal, float(request.tolerance), start_yaw=yaw)
         except RouteRefusal as exc:
             self.event('warn', 'route_refused', f'{service}: {exc}', reason=exc.kind,
                        service=service)
@@ -124,14 +124,23 @@ class RoutePlannerNode(BumpersNode):
         return route
 
     def _endpoints(self, request):
-        """Start and goal points from a GetPlan request (raises RouteRefusal)."""
+        """Start, goal and the start heading (None: unknown) of a GetPlan request.
+
+        Raises RouteRefusal. The heading is the map's start heading for an empty start, else
+        the start pose's orientation when it is a quaternion (a zero one means unknown).
+        """
         s, g = request.start, request.goal
         sp, gp = s.pose.position, g.pose.position
+        q = s.pose.orientation
+        norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)) \
+            if math.isfinite(norm) and norm > 1e-9 else None
         if g.header.frame_id != FRAME:
             raise RouteRefusal('bad_frame', f'goal frame is {g.header.frame_id!r}; '
                                f'only {FRAME!r} is supported')
         if s.header.frame_id == '' and sp.x == 0.0 and sp.y == 0.0 and sp.z == 0.0:
             start = self.planner.map.robot_start[:2]
+            yaw = self.planner.map.robot_start[2]
         elif s.header.frame_id != FRAME:
             raise RouteRefusal('bad_frame', f'start frame is {s.header.frame_id!r}; '
                                f'only {FRAME!r} is supported')
@@ -140,7 +149,7 @@ class RoutePlannerNode(BumpersNode):
         for what, p in (('start', start), ('goal', (gp.x, gp.y))):
             if not all(math.isfinite(v) for v in p):
                 raise RouteRefusal('not_finite', f'{what} ({p[0]}, {p[1]}) is not finite')
-        return start, (gp.x, gp.y)
+        return start, (gp.x, gp.y), yaw
 
     # -- messages ---------------------------------------------------------------------------
 

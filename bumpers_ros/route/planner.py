@@ -10,7 +10,8 @@ Refusals (:class:`RouteRefusal`) carry a ``kind`` the node reports on /bumpers/e
 
 The ``bumpers/route/1`` payload (docs/route.md has every field)::
 
-    goal_id, frame_id 'map', map, radius R, d_max, start [x, y], goal [x, y], length,
+    goal_id, frame_id 'map', map, radius R, d_max, start [x, y], start_yaw (rad, or null:
+    the robot's heading at the start, when the query gave one), goal [x, y], length,
     crosses_0f, conduit [{v_region, region, type, wall}], path [[x, y]...],
     segments [{index, type '0F'..'3F', feedback, zero_f, v_regions, regions,
                wall {id, line, edges, geometry [[x, y], [x, y]], side left|right, distance},
@@ -62,6 +63,7 @@ class Route:
     segments: List[Segment]
     model: SpatialModel
     seconds: float
+    start_yaw: Optional[float] = None      # the robot's heading at the start, if known
 
     @property
     def length(self) -> float:
@@ -95,6 +97,7 @@ class Route:
             'radius': round(m.radius, 4),
             'd_max': round(m.d_max, 4),
             'start': [round(v, 4) for v in self.start],
+            'start_yaw': None if self.start_yaw is None else round(self.start_yaw, 4),
             'goal': [round(v, 4) for v in self.goal],
             'length': round(self.length, 4),
             'crosses_0f': self.crosses_0f,
@@ -245,10 +248,12 @@ class RoutePlanner:
                            f'within the tolerance {tolerance:g} m')
 
     def plan(self, start: Sequence[float], goal: Sequence[float],
-             tolerance: float = 0.0) -> Route:
+             tolerance: float = 0.0, start_yaw: Optional[float] = None) -> Route:
         """Plan the easiest route (section 2.5.1) from start to goal, or raise RouteRefusal.
 
         ``tolerance`` (m): an obstructed goal may move this far to free space (as in GetPlan).
+        ``start_yaw`` (rad): the robot's heading at the start, passed on to the payload so the
+        interpreter's belief starts from it (the route's first leg may point elsewhere).
         """
         t0 = time.perf_counter()
         m = self.model
@@ -280,4 +285,6 @@ class RoutePlanner:
             raise RouteRefusal('unreachable', f'no collision-free path through the conduit '
                                f'from ({s[0]:g}, {s[1]:g}) to ({g[0]:g}, {g[1]:g})')
         segments = build_segments(m, points, self.settings.route)
-        return Route(s, g, points, conduit, segments, m, time.perf_counter() - t0)
+        yaw = None if start_yaw is None or not math.isfinite(start_yaw) else \
+            math.atan2(math.sin(start_yaw), math.cos(start_yaw))
+        return Route(s, g, points, conduit, segments, m, time.perf_counter() - t0, yaw)

@@ -21,7 +21,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / 'test')]
 ROUTES = ('second_left:lab', 'hall_132:end', 'second_left:hall_end')
 
 
-def run(map_name: str, goal: str, seed: int):
+def run(map_name: str, goal: str, seed: int, start: str = ''):
     """Plan and drive one goal; return (outcome, reason, m from the true goal, collisions)."""
     from bumpers_ros.instantiate import instantiate, load_library
     from bumpers_ros.interpret import compile_schedule, Executor, RobotLimits
@@ -35,14 +35,17 @@ def run(map_name: str, goal: str, seed: int):
     from interpret_fixtures import plan_route
     robot = load_robot(config_path('robot.yaml'))
     model = robot_model(robot)
-    m, route = plan_route(str(ROOT / 'maps' / f'{map_name}.yaml'), goal)
+    from bumpers_ros.world.map import load_map
+    path = str(ROOT / 'maps' / f'{map_name}.yaml')
+    pose = tuple(load_map(path).resolve_place(start)) if start else None
+    m, route = plan_route(path, goal, start=pose)
     route = decode(encode('bumpers/route/1', **route), 'bumpers/route/1')
     plans = instantiate(route, load_library(config_path('plan_library.yaml')), robot)
     result = solve(parse_problem(plans.problem, 'bench'))
     if not result.feasible:
         return 'infeasible', result.reason, math.nan, 0
     prog = compile_schedule(dict(result.to_json(), goal_id=route['goal_id']), route)
-    with Simulation(m, model, seed=seed) as sim:
+    with Simulation(m, model, seed=seed, start=start or None) as sim:
         ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(model))
         r = run_simulation(sim, ex, timeout=1200)
         g = sim.world.places[goal]
@@ -53,14 +56,14 @@ def run(map_name: str, goal: str, seed: int):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--seeds', type=int, default=12)
-    ap.add_argument('--routes', nargs='*', default=list(ROUTES), help='map:goal')
+    ap.add_argument('--routes', nargs='*', default=list(ROUTES), help='map:goal[:start]')
     args = ap.parse_args(argv)
     for spec in args.routes:
-        map_name, goal = spec.split(':')
+        map_name, goal, start = (spec.split(':') + [''])[:3]
         arrived = near = collided = 0
         t0 = time.time()
         for seed in range(args.seeds):
-            outcome, reason, d, bumps = run(map_name, goal, seed)
+            outcome, reason, d, bumps = run(map_name, goal, seed, start)
             arrived += outcome == 'arrived'
             near += outcome == 'arrived' and d <= 0.5
             collided += bumps > 0
