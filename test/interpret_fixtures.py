@@ -8,12 +8,16 @@ times are rough (distance / speed); the tests only need their shape.
 """
 
 import math
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Optional
 
+from bumpers_ros.instantiate import instantiate, load_library
 from bumpers_ros.interpret import compile_schedule, Executor, RobotLimits
 from bumpers_ros.interpret.geometry import WallSet
 from bumpers_ros.interpret.robot import run_simulation, SimulationRobot
+from bumpers_ros.paths import config_path
+from bumpers_ros.payload import decode, encode
 from bumpers_ros.route import RoutePlanner
+from bumpers_ros.schedule import parse_problem, solve
 from bumpers_ros.sim.model import robot_model
 from bumpers_ros.sim.simulation import Simulation
 from bumpers_ros.world.map import load_map
@@ -23,11 +27,15 @@ FAST, MEDIUM, SLOW = 0.3048, 0.12192, 0.06096
 RIGHT45, LEFT90 = -math.pi / 4, math.pi / 2
 
 
-def run_itinerary(m, route, doc, seed: int, amounts=None, world=None, timeout: float = 900):
-    """Compile an itinerary and run it on the pure simulator: (run, executor, true world)."""
+def run_itinerary(m, route, doc, seed: int, amounts=None, world=None, timeout: float = 900,
+                  start=None):
+    """Compile an itinerary and run it on the pure simulator: (run, executor, true world).
+
+    ``start`` is a place name or Pose2D of the true world (default: the map's robot_start).
+    """
     model = robot_model(load_robot('config/robot.yaml'))
     prog = compile_schedule(doc, route)
-    with Simulation(world or m, model, seed=seed, amounts=amounts or {}) as sim:
+    with Simulation(world or m, model, seed=seed, amounts=amounts or {}, start=start) as sim:
         ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(model))
         return run_simulation(sim, ex, timeout=timeout), ex, sim.world
 
@@ -41,6 +49,22 @@ def plan_route(map_file: str, goal: str, start=None, goal_id: str = 'test-goal')
     s = start or m.robot_start
     yaw = s[2] if len(s) > 2 else None
     return m, planner.plan((s[0], s[1]), (g[0], g[1]), start_yaw=yaw).payload(goal_id)
+
+
+def planned(map_file: str, goal: str, start: Optional[str] = None):
+    """Route, instantiate and schedule as the nodes chain them (docs/pipeline.md).
+
+    Returns (map, route payload, bumpers/schedule/1); ``start`` is a place name (default: the
+    map's robot_start). Raises AssertionError if the scheduler finds no schedule.
+    """
+    robot = load_robot(config_path('robot.yaml'))
+    m0 = load_map(map_file)
+    m, route = plan_route(map_file, goal, start=tuple(m0.resolve_place(start)) if start else None)
+    route = decode(encode('bumpers/route/1', **route), 'bumpers/route/1')
+    plans = instantiate(route, load_library(config_path('plan_library.yaml')), robot)
+    result = solve(parse_problem(plans.problem, 'planned'))
+    assert result.feasible, result.reason
+    return m, route, dict(result.to_json(), goal_id=route['goal_id'])
 
 
 def route_summary(route: Dict[str, Any], m) -> Dict[str, Any]:

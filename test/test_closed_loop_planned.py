@@ -9,29 +9,12 @@ the instantiated problems (docs/instantiator.md, docs/interpreter.md).
 from dataclasses import replace
 import math
 
-from interpret_fixtures import plan_route, run_itinerary
+from interpret_fixtures import planned, run_itinerary
 import pytest
 
-from bumpers_ros.instantiate import instantiate, load_library
-from bumpers_ros.paths import config_path
-from bumpers_ros.payload import decode, encode
-from bumpers_ros.schedule import parse_problem, solve
 from bumpers_ros.world.map import load_map
-from bumpers_ros.world.robot import load_robot
 
 pytestmark = pytest.mark.slow
-ROBOT = load_robot(config_path('robot.yaml'))
-LIBRARY = load_library(config_path('plan_library.yaml'))
-
-
-def planned(map_file, goal):
-    """Route, instantiate and schedule; return (map, route payload, bumpers/schedule/1)."""
-    m, route = plan_route(map_file, goal)
-    route = decode(encode('bumpers/route/1', **route), 'bumpers/route/1')
-    plans = instantiate(route, LIBRARY, ROBOT)
-    result = solve(parse_problem(plans.problem, 'planned'))
-    assert result.feasible, result.reason
-    return m, route, dict(result.to_json(), goal_id=route['goal_id'])
 
 
 def drive(map_file, goal, seed, amounts=None, world=None):
@@ -83,3 +66,22 @@ def test_a_corridor_beyond_the_maps_bounds_ends_in_plan_failed_stopped_without_c
     assert any(e['kind'] == 'contingency' for e in ex.events)
     assert run.collisions == 0
     assert ex.robot.sim.drive.speed == 0.0 and not ex.drive_on
+
+
+@pytest.mark.parametrize('map_name, goal, seed', [('rooms_hall_l_turn', 'leg_end', 0),
+                                                  ('three_branches_right', 'third', 2)])
+def test_the_hallway_maps_are_driven_to_their_goals(map_name, goal, seed):
+    # an L-turn ended by a corner and a far wall; a right turn into the third of three
+    # corridors, the third at an uncertain place (docs/maps.md)
+    run, ex, world = drive(f'maps/{map_name}.yaml', goal, seed)
+    g = world.places[goal]
+    x, y, _ = run.final_truth
+    assert run.outcome.outcome == 'arrived', run.outcome
+    assert run.collisions == 0
+    assert math.hypot(x - g.x, y - g.y) <= 0.5, (run.final_truth, g)
+    if map_name == 'three_branches_right':
+        # the third opening on the right ended the hallway loop and placed the corridor
+        ev = [e for e in ex.events if e['kind'] == 'opening']
+        assert ev and ev[0]['group'] == 'third_branch'
+        assert ex.amounts['third_branch'] == pytest.approx(
+            world.amounts['third_branch'], abs=0.7)

@@ -141,3 +141,53 @@ def test_cancel_and_collision_stop_the_robot():
         ex.cancel() if how == 'cancel' else ex.on_collision(1.0, 'north:0')
         assert ex.tick().outcome == ('cancelled' if how == 'cancel' else 'collided')
         assert robot.commands[-1][0] == 0.0
+
+
+def test_the_belief_moves_on_while_the_robot_coasts_uncounted():
+    # the encoder stops counting at drive-off (2.2.1): the belief adds the expected coast
+    robot = FakeRobot()
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}),
+                         Instruction('wait', {'distance': 2.0}),
+                         Instruction('stop'),
+                         Instruction('fail', {'reason': 'done'})], ROUTE)
+    ex = Executor(prog, HALL, robot)
+    _run(ex, robot, lambda x: 2.0)
+    coast = 0.3 ** 2 / (2 * ex.lim.surfaces['tile'])         # 0.15 m on tile
+    assert ex.encoder == pytest.approx(2.0, abs=0.02)
+    assert ex.belief.x - 1.0 == pytest.approx(2.0 + coast, abs=0.03)
+
+
+def test_a_loop_split_in_two_hands_over_and_its_event_is_not_awaited_twice():
+    robot = FakeRobot()
+    until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [4.0, 8.0],
+             'wall_distance': 2.0, 'depth': 0.5}
+    body = [Instruction('measure_distance', {'head': math.pi / 2})]
+    first = Loop(list(body), dict(until), (3, 5), [], every=0.5)        # bounded run
+    rest = Loop(list(body), dict(until), (0, 20), [Instruction('stop')], every=0.5)
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}), first, rest,
+                         Instruction('fail', {'reason': 'after the loops'})], ROUTE)
+    log = []
+    ex = Executor(prog, HALL, robot, log=log.append)
+    # the gap is at x = 7 (6 m on), after the first loop's 5 iterations (2.5 m) are spent:
+    # the remainder loop takes over (no contingency, no looking on in the first)
+    out = _run(ex, robot, lambda x: math.inf if x > 7.0 else 2.0)
+    assert out.reason == 'after the loops', out
+    assert [e['kind'] for e in ex.events] == ['opening']
+    assert sum(m.startswith('enter loop') for m in log) == 2, log
+
+
+def test_spent_iterations_look_on_to_the_end_of_the_window():
+    robot = FakeRobot()
+    until = {'event': 'far_wall', 'distance': 1.5, 'window': [4.0, 6.0]}
+    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 2), [],
+                every=0.5)
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}), loop,
+                         Instruction('fail', {'reason': 'seen'})], ROUTE)
+    ex = Executor(prog, HALL, robot)
+    # a wall ahead comes within 1.5 m only at x = 6.2 (5.2 m on): past the two iterations
+    out = _run(ex, robot, lambda x: 1.0 if x > 6.2 else math.inf)
+    assert out.reason == 'seen', out
+    assert 5.0 < ex.events[0]['position'] < 5.6

@@ -245,3 +245,20 @@ def test_the_payload_is_plain_json_with_every_documented_field():
     assert follow['landmark']['kind'] == 'far_wall' and 'bounds' in follow['landmark']
     lo, hi = follow['landmark']['bounds']
     assert hi - lo == pytest.approx(5.0, abs=0.01)             # the far wall's +-2.5 m
+
+
+def test_the_robots_start_heading_goes_with_the_route_to_the_problem():
+    # the first leg steps off the start to the wall-following line (south); the robot faces
+    # east: the interpreter's belief must start from the heading the robot has
+    from bumpers_ros.instantiate import instantiate, load_library
+    m = planner('rooms_hall_l_turn').map
+    s = m.robot_start
+    route = planner('rooms_hall_l_turn').plan(s[:2], place('rooms_hall_l_turn', 'leg_end'),
+                                              start_yaw=s[2] + 2 * np.pi)
+    doc = decode(encode(ROUTE_SCHEMA, **route.payload('g')), ROUTE_SCHEMA)
+    assert doc['start_yaw'] == pytest.approx(s[2])                  # wrapped
+    assert abs(doc['segments'][0]['entry']['yaw'] - s[2]) > 1.0
+    plans = instantiate(doc, load_library(config_path('plan_library.yaml')), ROBOT)
+    assert plans.problem['route']['start']['yaw'] == pytest.approx(s[2])
+    unknown = planner('rooms_hall_l_turn').plan(s[:2], place('rooms_hall_l_turn', 'leg_end'))
+    assert unknown.payload('g')['start_yaw'] is None

@@ -42,6 +42,7 @@ class BeliefSettings:
     lost_after: int = 3              # readings in a row outside the gate: widen the belief
     uncertain_longer: float = 0.25   # m a reading into a map part not placed may be longer
     nearer_gate: float = 0.6         # m a reading of a placed wall may be nearer than believed
+    beta_max_steps: float = 4.0      # the wheel is never believed further off its counter
 
 
 @dataclass
@@ -212,13 +213,19 @@ class Belief:
                 self.P[0, 0] += 0.3 ** 2
                 self.P[1, 1] += 0.3 ** 2
                 self.P[2, 2] += math.radians(20) ** 2
-                self.P[3, 3] += (3 * s.step) ** 2
+                self.P[3, 3] = min(self.P[3, 3] + (3 * s.step) ** 2,
+                                   (s.beta_max_steps * s.step) ** 2)
                 self.gated = 0
                 self.relocated += 1
             return Correction(stamp, False, reading, predicted, 'outside the gate')
         self.gated = 0
         K = self.P @ H / S
-        self._set(self.state + K * innovation)
+        v = self.state + K * innovation
+        # lost pulses put the wheel a few steps off its counter, never tens of degrees: a
+        # larger offset is the filter explaining a wrong pose by the wheel
+        bound = s.beta_max_steps * s.step
+        v[3] = min(max(v[3], -bound), bound)
+        self._set(v)
         self.P = (np.eye(4) - np.outer(K, H)) @ self.P
         self.P = 0.5 * (self.P + self.P.T)
         # readings already queued were taken from the old estimate: shift the history too

@@ -165,7 +165,7 @@ class Executor:
         self.awaiting_reading = False
         self.goal_tolerance = 0.5
         self._goal_closest = math.inf
-        self.correct_in_3f = False
+        self.correct_in_3f = bool(__import__('os').environ.get('C3F'))
         self.turn_radius = 0.6         # m, fillet between two wall-following courses
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
         self.path_scale = 1.0
@@ -250,9 +250,9 @@ class Executor:
             if seg.get('feedback', 'follow_wall') == 'follow_wall' or self.correct_in_3f:
                 self.belief.update(self.walls, value, r.head, r.stamp)
             else:
-                # only from the walls followed just before and just after
+                # only from the stretch's own wall and the walls followed just before and after
                 near = {_wall_id(self.segments[j])
-                        for j in (self.segment - 1, self.segment + 1)
+                        for j in (self.segment - 1, self.segment, self.segment + 1)
                         if 0 <= j < len(self.segments)} - {None}
                 if near:
                     self.belief.update(self.walls, value, r.head, r.stamp, only=near)
@@ -794,8 +794,12 @@ class Executor:
                 return True                 # a course onto the goal ends at the goal
             if not self.drive_on or self.speed <= 0:
                 return True
+            # progress check: the time the rest of the travel needs at the set speed, measured
+            # from the last time the encoder was seen to move (a stalled wheel stops it)
+            if self.encoder > b.get('moved_enc', -math.inf) + 1e-3:
+                b['moved_enc'], b['moved_at'] = self.encoder, now
             expected = (b['until'] - self.encoder) / max(self.speed, 1e-3)
-            if now - b['since'] > 3.0 * expected + 20.0:
+            if now - b.get('moved_at', b['since']) > min(3.0 * expected + 20.0, 30.0):
                 self._finish('plan_failed', 'the drive is on but the encoder does not count')
                 return True
             return False

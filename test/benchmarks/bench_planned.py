@@ -23,34 +23,15 @@ ROUTES = ('second_left:lab', 'hall_132:end', 'second_left:hall_end')
 
 def run(map_name: str, goal: str, seed: int, start: str = ''):
     """Plan and drive one goal; return (outcome, reason, m from the true goal, collisions)."""
-    from bumpers_ros.instantiate import instantiate, load_library
-    from bumpers_ros.interpret import compile_schedule, Executor, RobotLimits
-    from bumpers_ros.interpret.robot import run_simulation, SimulationRobot
-    from bumpers_ros.paths import config_path
-    from bumpers_ros.payload import decode, encode
-    from bumpers_ros.schedule import parse_problem, solve
-    from bumpers_ros.sim.model import robot_model
-    from bumpers_ros.sim.simulation import Simulation
-    from bumpers_ros.world.robot import load_robot
-    from interpret_fixtures import plan_route
-    robot = load_robot(config_path('robot.yaml'))
-    model = robot_model(robot)
-    from bumpers_ros.world.map import load_map
-    path = str(ROOT / 'maps' / f'{map_name}.yaml')
-    pose = tuple(load_map(path).resolve_place(start)) if start else None
-    m, route = plan_route(path, goal, start=pose)
-    route = decode(encode('bumpers/route/1', **route), 'bumpers/route/1')
-    plans = instantiate(route, load_library(config_path('plan_library.yaml')), robot)
-    result = solve(parse_problem(plans.problem, 'bench'))
-    if not result.feasible:
-        return 'infeasible', result.reason, math.nan, 0
-    prog = compile_schedule(dict(result.to_json(), goal_id=route['goal_id']), route)
-    with Simulation(m, model, seed=seed, start=start or None) as sim:
-        ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(model))
-        r = run_simulation(sim, ex, timeout=1200)
-        g = sim.world.places[goal]
-        x, y, _ = r.final_truth
-        return r.outcome.outcome, r.outcome.reason, math.hypot(x - g.x, y - g.y), r.collisions
+    from interpret_fixtures import planned, run_itinerary
+    try:
+        m, route, doc = planned(str(ROOT / 'maps' / f'{map_name}.yaml'), goal, start or None)
+    except AssertionError as exc:
+        return 'infeasible', str(exc), math.nan, 0
+    r, _, world = run_itinerary(m, route, doc, seed, timeout=1200, start=start or None)
+    g = world.places[goal]
+    x, y, _ = r.final_truth
+    return r.outcome.outcome, r.outcome.reason, math.hypot(x - g.x, y - g.y), r.collisions
 
 
 def main(argv=None) -> int:
