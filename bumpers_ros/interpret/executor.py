@@ -165,7 +165,7 @@ class Executor:
         self.awaiting_reading = False
         self.goal_tolerance = 0.5
         self._goal_closest = math.inf
-        self.correct_in_3f = bool(__import__('os').environ.get('C3F'))
+        self.correct_in_3f = False
         self.turn_radius = 0.6         # m, fillet between two wall-following courses
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
         self.path_scale = 1.0
