@@ -10,7 +10,7 @@ from the heading drift it causes, as the seed's robot does between homings.
 
 from dataclasses import dataclass, field
 import math
-from typing import List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -159,10 +159,13 @@ class Belief:
         return walls.fan(v[0], v[1], v[2] + head, s.half_angle, s.d_max, s.rays)
 
     def update(self, walls: WallSet, reading: float, head: float, stamp: float,
-               only: Optional[set] = None) -> Correction:
+               only: Optional[set] = None,
+               placement: Optional[Dict[str, float]] = None) -> Correction:
         """Correct the belief with one wall echo read at ``stamp`` with the head at ``head``.
 
         ``only``: wall ids a reading must return from to be used (None: any wall).
+        ``placement``: sd (m) of the amount of each uncertain group the walls were placed by
+        from a landmark seen: a reading of those walls is only as good as their placement.
         """
         s = self.settings
         if not math.isfinite(reading) or reading >= s.d_max - 0.05:
@@ -194,6 +197,12 @@ class Belief:
             else:
                 H[i] = (h - predicted) / eps
         R = (max(s.sonar_abs, s.sonar_rel * reading) ** 2 + s.sonar_model ** 2)
+        for name, sd in (placement or {}).items():
+            if sd > 0 and name in walls.amounts:
+                moved = WallSet(walls.map, {**walls.amounts, name: walls.amounts[name] + 0.05})
+                h = self.predict_reading(moved, past, head)
+                if math.isfinite(h):
+                    R += (sd * (h - predicted) / 0.05) ** 2
         S = float(H @ self.P @ H + R)
         innovation = reading - predicted
         gate = max(s.gate * math.sqrt(S), s.gate_floor)

@@ -140,6 +140,7 @@ class Executor:
         self.offset = np.zeros(2)       # how far observed landmarks moved the route's rest
         self.anchored_segment = -1
         self.amounts: Dict[str, float] = {}
+        self.placement_sd: Dict[str, float] = {}    # how well each amount is known (m)
         self.stack: List[_Frame] = [_Frame(program.body)]
         self.now: Optional[float] = None
         self.t0: Optional[float] = None
@@ -248,16 +249,19 @@ class Executor:
             # in a 3F stretch the cone meets corners and jambs from every side: hold the
             # belief on the counters there; correct it where a wall is being followed
             if seg.get('feedback', 'follow_wall') == 'follow_wall' or self.correct_in_3f:
-                self.belief.update(self.walls, value, r.head, r.stamp)
+                self.belief.update(self.walls, value, r.head, r.stamp,
+                                   placement=self.placement_sd)
             else:
                 # only from the stretch's own wall and the walls followed just before and after
                 near = {_wall_id(self.segments[j])
                         for j in (self.segment - 1, self.segment, self.segment + 1)
                         if 0 <= j < len(self.segments)} - {None}
                 if near:
-                    self.belief.update(self.walls, value, r.head, r.stamp, only=near)
+                    self.belief.update(self.walls, value, r.head, r.stamp, only=near,
+                                       placement=self.placement_sd)
                 else:       # a route that is one landmark stretch: every wall is a landmark
-                    self.belief.update(self.walls, value, r.head, r.stamp)
+                    self.belief.update(self.walls, value, r.head, r.stamp,
+                                       placement=self.placement_sd)
             self._update_position()
         for frame in self.stack:
             if frame.watch is not None and not frame.watch.seen:
@@ -617,6 +621,8 @@ class Executor:
             n2 = sx * sx + sy * sy
             a = (dx * sx + dy * sy) / n2 if n2 else 0.0
             self.amounts[group.name] = self.amounts.get(group.name, 0.0) + a
+            # the edge lies between two looks (or is a guess): that is how well it is placed
+            self.placement_sd[group.name] = 0.1 if w.detail.get('bracketed') else 0.25
             self.walls = WallSet(self.map, self.amounts)
         self.events[-1].update({'moved': [dx, dy], 'group': group.name if group else None})
         if not w.detail.get('bracketed'):
@@ -657,6 +663,7 @@ class Executor:
         n2 = sx * sx + sy * sy
         a = (dx * sx + dy * sy) / n2 if n2 else 0.0
         self.amounts[group.name] = self.amounts.get(group.name, 0.0) + a
+        self.placement_sd[group.name] = min(self.placement_sd.get(group.name, 0.5), 0.15)
         self.walls = WallSet(self.map, self.amounts)
         self.offset = self.offset + np.array([a * sx, a * sy])
         self.anchored_segment = self.segment
