@@ -51,19 +51,29 @@ def test_seed_stopping_rule_on_the_reference_problems():
     assert solve(load_problem('forbin_factory')).finish['lower'] == 46    # + branch and bound
 
 
-def test_best_first_beats_depth_first_where_deadlines_bind():
-    """The 'remaining' family at N = 50: the ETT-ordered front vs greedy depth-first."""
-    ratio = {}
+def test_deadline_chain_shortens_tours_where_deadlines_bind():
+    """The 'remaining' family at N = 50: the deadline-chain critic, best-first and depth-first.
+
+    Without it (and its on-the-way rating) the search (best) expands ~3.6 N prefixes for
+    0.45 of the random path and depth-first drives 0.60; with it both keep to ~N prefixes
+    and ~0.38 of the random path.
+    """
+    ratio, prefixes = {}, {}
     for strategy in ('best', 'depth'):
-        total = 0.0
-        for seed in range(3):
-            doc = random_workstations(50, seed, slop_rule='remaining')
-            r = solve(parse_problem(strip_meta(doc)), improve=False, optimize=False,
-                      strategy=strategy)
-            assert r.feasible
-            total += r.stats['tour_length'] / doc['meta']['random_path_length']
-        ratio[strategy] = total / 3
-    assert ratio['best'] < ratio['depth']
+        for chain in (True, False):
+            total, expanded = 0.0, 0
+            for seed in range(3):
+                doc = random_workstations(50, seed, slop_rule='remaining')
+                r = solve(parse_problem(strip_meta(doc)), improve=False, optimize=False,
+                          strategy=strategy, deadline_chain=chain)
+                assert r.feasible
+                total += r.stats['tour_length'] / doc['meta']['random_path_length']
+                expanded += r.stats['prefixes_expanded']
+            ratio[strategy, chain], prefixes[strategy, chain] = total / 3, expanded / 150
+    for strategy in ('best', 'depth'):
+        assert ratio[strategy, True] < 0.95 * ratio[strategy, False]
+        assert prefixes[strategy, True] <= 1.5
+    assert prefixes['best', False] > 2.0
 
 
 def test_expansion_budget_gives_the_best_so_far_with_its_status():

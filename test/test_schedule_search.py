@@ -228,3 +228,111 @@ def test_sampled_step_leaves_out_the_wait_of_a_restriction():
     assert dead is None
     assert max(c.transition.lower for c in cands) >= 11       # remove-bit waits for the run
     assert searcher.sampled <= 4.0                            # travel + duration only
+
+
+CHAIN_DOC = {
+    'domain': 'places', 'name': 'chain', 'start': {'place': 'start', 'time': 0.0}, 'speed': 1.0,
+    'coordinates': {'start': [0, 0], 'a': [3, 0], 'b': [-10, 0], 'c': [-10, 10]},
+    'tasks': [{'name': 'A', 'place': 'a', 'duration': 0.0, 'deadline': 100.0},
+              {'name': 'B', 'place': 'b', 'duration': 0.0, 'deadline': 17.0},
+              {'name': 'C', 'place': 'c', 'duration': 0.0, 'deadline': 22.0}]}
+
+
+def test_deadline_chain_sees_what_the_update_deadline_check_cannot():
+    """After A (nearest) B and C are each still reachable, but not one after the other."""
+    problem = parse_problem(CHAIN_DOC)
+    sda = problem.sda()
+    searcher = Searcher(sda, problem.domain, 0.0, SearchOptions())
+    searcher.run()
+    root = Prefix(None, None, problem.domain.initial_world, sda.initial(), 0.0, 0, None,
+                  sda.pending(sda.initial()))
+    assert searcher.chain and searcher.chain_lateness(root) == 0.0
+    after_a = searcher.place(root, sda.index['A'])
+    assert searcher.dead_end(after_a) is None                   # each deadline alone: fine
+    assert searcher.chain_lateness(after_a) == pytest.approx(4.0)   # B at 16, C at 26 > 22
+    with_chain = solve(problem, improve=False, optimize=False)
+    without = solve(problem, improve=False, optimize=False, deadline_chain=False)
+    assert [s['task'] for s in with_chain.task_steps()] == ['B', 'C', 'A']
+    assert with_chain.stats['backtracks'] == 0 and without.stats['backtracks'] == 1
+    assert with_chain.stats['critics_fired']['deadline'] == 0
+    assert without.stats['critics_fired']['deadline'] > 0
+    assert with_chain.finish['lower'] == without.finish['lower'] == pytest.approx(36.4012, 1e-4)
+
+
+def test_pruned_siblings_do_not_run_the_weights_away_where_the_chain_watches():
+    """A daughter dropped by the update-deadline check is no dead end: no Table 4.1 shift.
+
+    Without the chain every such daughter fired the deadline critic (+1 Table 4.1 step, and
+    no decay while they keep coming): approaching-deadline, RTT and task weight grew
+    several-fold.
+    """
+    doc = strip_meta(random_workstations(50, 0, slop_rule='remaining'))
+    watched = solve(parse_problem(doc), improve=False, optimize=False)
+    old = solve(parse_problem(doc), improve=False, optimize=False, deadline_chain=False)
+    assert watched.feasible and old.feasible
+    assert watched.stats['critics_fired']['deadline'] <= 2
+    assert old.stats['critics_fired']['deadline'] >= 20
+    assert old.stats['peak_weights']['approaching_deadline'] > 2 * 14.0
+    assert watched.stats['peak_weights'].get('approaching_deadline', 14.0) <= 1.5 * 14.0
+    assert watched.stats['tour_length'] < old.stats['tour_length']
+    assert watched.stats['prefixes_expanded'] < old.stats['prefixes_expanded']
+
+
+def test_on_the_way_is_kept_by_thinning_and_rated_by_the_slack_it_takes():
+    """A task on the way to the approaching deadline survives thinning and costs it nothing."""
+    coordinates = {'start': [0, 0], 'u': [20, 0], 'a': [10, 0.5]}
+    tasks = [{'name': 'U', 'place': 'u', 'duration': 0.0, 'deadline': 30.0},
+             {'name': 'A', 'place': 'a', 'duration': 0.0, 'deadline': 2000.0}]
+    for k, (x, y) in enumerate([(-2, 0), (0, -2), (0, 2), (-2, -2), (2, 2)]):
+        coordinates[f'n{k}'] = [x, y]
+        tasks.append({'name': f'N{k}', 'place': f'n{k}', 'duration': 0.0,
+                      'deadline': 1000.0 + k})
+    problem = parse_problem({'domain': 'places', 'name': 'on-the-way', 'speed': 1.0,
+                             'start': {'place': 'start', 'time': 0.0},
+                             'coordinates': coordinates, 'tasks': tasks})
+    sda = problem.sda()
+    searcher = Searcher(sda, problem.domain, 0.0, SearchOptions(max_expansions=1))
+    searcher.run()
+    root = Prefix(None, None, problem.domain.initial_world, sda.initial(), 0.0, 0, None,
+                  sda.pending(sda.initial()))
+    cands, dead = searcher.ready(root)
+    assert dead is None
+    by_name = {searcher.tasks[c.task].name: c for c in cands}
+    assert 'on-the-way' in by_name['A'].reasons
+    assert by_name['U'].deadline_cost == 0.0                     # the approaching deadline
+    assert by_name['A'].deadline_cost == pytest.approx(math.hypot(10, 0.5) * 2 - 20)
+    near = min((c for c in cands if c.task != sda.index['A']),
+               key=lambda c: c.transition.lower)
+    assert near.deadline_cost == pytest.approx(near.end + math.dist(
+        coordinates[searcher.tasks[near.task].state.place], coordinates['u']) - 20)
+    old = Searcher(sda, problem.domain, 0.0, SearchOptions(deadline_chain=False))
+    assert 'A' not in {old.tasks[c.task].name for c in old.ready(root)[0]}
+
+
+def test_daughters_chain_from_the_parent_equals_the_chain_of_each_daughter():
+    """The O(N) update of the chain per expansion matches chaining each daughter afresh."""
+    import random
+    doc = strip_meta(random_workstations(40, 3, slop_rule='remaining', slop=0.1))
+    rng = random.Random(3)
+    for t in doc['tasks']:
+        t['duration'] = rng.uniform(0.0, 3.0)
+        t['deadline'] += 100.0
+    problem = parse_problem(doc)
+    sda = problem.sda()
+    searcher = Searcher(sda, problem.domain, 0.0, SearchOptions(max_expansions=1))
+    searcher.run()
+    prefix = Prefix(None, None, problem.domain.initial_world, sda.initial(), 0.0, 0, None,
+                    sda.pending(sda.initial()))
+    checked = 0
+    for _ in range(30):
+        cands, dead = searcher.ready(prefix)
+        assert dead is None
+        for c in cands:
+            c.child = searcher.make_child(prefix, c)
+        fast = searcher._daughters_chain_lateness(prefix, cands)
+        assert fast == pytest.approx([searcher.chain_lateness(c.child) for c in cands],
+                                     abs=1e-9)
+        checked += sum(v > 0 for v in fast)
+        prefix = min((c.child for c in cands), key=lambda p: (searcher.chain_lateness(p),
+                                                              p.now))
+    assert checked > 0                     # some daughters broke the chain

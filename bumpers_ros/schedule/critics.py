@@ -34,6 +34,7 @@ class CriticBoard:
     steps: Dict[str, float] = field(default_factory=dict)
     fired: Dict[str, int] = field(default_factory=lambda: {k: 0 for k in KINDS})
     quiet: int = 0
+    peak: Dict[str, float] = field(default_factory=dict)   # largest step each factor reached
 
     def weights(self) -> Weights:
         """Return the weights in force now."""
@@ -50,8 +51,14 @@ class CriticBoard:
             return False
         for name, sign in TABLE_4_1[column].items():
             self.steps[name] = self.steps.get(name, 0.0) + sign
+            self.peak[name] = max(self.peak.get(name, 0.0), self.steps[name])
         self.quiet = 0
         return True
+
+    def peak_weights(self) -> Dict[str, float]:
+        """Return each raised factor at the highest value the critics pushed it to."""
+        return {name: round(getattr(self.initial, name) * (1.0 + self.step * s), 6)
+                for name, s in sorted(self.peak.items()) if s > 0}
 
     def tick(self) -> bool:
         """One search iteration: decay unreinforced shifts. True if the weights changed."""

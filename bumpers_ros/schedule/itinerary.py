@@ -24,6 +24,7 @@ REASONS = {
     'only-choice': 'the only ready task',
     'dependents': 'other tasks wait on it (task weight, 4.2.2)',
     'first': 'kept when no thinning criterion applies',
+    'on-the-way': 'among the least time added before the approaching deadline (4.2.2)',
     'improved': 'moved by the improvement phase after the search (improve.py)',
 }
 

@@ -58,6 +58,7 @@ class Features:
     ett: float                    # estimated total time of the extended prefix
     ett_trend: float              # parent's ETT minus this one (> 0: falling)
     step: float = math.nan        # the sampled mean delay of a ready task (4.7.1)
+    deadline_cost: float = math.nan   # slack taken from the approaching deadline (nan: none)
 
 
 def expansion_score(f: Features, w: Weights) -> float:
@@ -71,7 +72,9 @@ def expansion_score(f: Features, w: Weights) -> float:
     if f.prerequisite_delay > f.state_delay:
         score += w.waste_time * 2.0 * (f.state_delay - f.prerequisite_delay)
     full = 3.0 * w.approaching_deadline ** 2
-    if math.isfinite(f.deadline):
+    if not math.isnan(f.deadline_cost):      # measured on the approaching deadline
+        score -= w.approaching_deadline * f.deadline_cost
+    elif math.isfinite(f.deadline):
         slack = f.deadline - f.state_delay
         horizon = approaching_horizon(f, w)
         if abs(slack) <= EPS:

@@ -54,6 +54,7 @@ class SearchOptions:
     transpositions: bool = True          # drop a prefix whose state another reached sooner
     time_limit: Optional[float] = None   # s (wall clock); then the best so far
     pair_check: bool = True              # refuse pairs of tasks no order can fit (4.4)
+    deadline_chain: bool = True          # deadline-chain critic and on-the-way rating (4.7)
     commitment: float = 0.03             # best: keep to the favourite within 3 % of ETT ...
     commitment_calm: float = 0.3         # ... 30 % until a deadline critic has fired
     progress: Optional[Callable[[Dict[str, object]], None]] = None   # called every 2 s
@@ -120,6 +121,7 @@ class Candidate:
     reasons: List[str] = field(default_factory=list)
     rtt: float = 0.0
     child: Optional[Prefix] = None
+    deadline_cost: float = math.nan   # slack it takes from the approaching deadline
 
 
 @dataclass
@@ -152,6 +154,7 @@ class Searcher:
         self.condenser = None
         self.alt_groups = self._alternative_groups()
         self.status = 'feasible'              # or 'budget_exhausted' (run)
+        self.chain, self.chain_opens = False, False     # deadline-chain critic (run)
         # Loop condensation (chapter 5) extends the prefix it condensed: depth-first there.
         self.strategy = options.strategy or ('depth' if sda.loops else 'best')
         self.seen = {} if options.transpositions and not sda.loops else None
@@ -169,6 +172,9 @@ class Searcher:
             self.v_open = numpy.array([t.window.opens for t in self.tasks], dtype=float)
             self.v_due = numpy.array([t.window.deadline for t in self.tasks], dtype=float)
             self.v_dur = numpy.array(self.dur_lo, dtype=float)
+            finite = numpy.nonzero(numpy.isfinite(self.v_due))[0]
+            self.edd = finite[numpy.argsort(self.v_due[finite], kind='stable')]
+            self.travel = None            # task-to-task travel, built with the root (chain)
 
     def _alternative_groups(self) -> List[Tuple[frozenset, int]]:
         """Return the sets of alternative plans (4.5): (member tasks, shortest plan's size).
@@ -277,12 +283,15 @@ class Searcher:
         self.sampled = float(np.mean(delay + self.v_dur[idx]) if self.options.ett_bound
                              else np.mean(end - now))
         k = self.options.thin
+        way, first = self._on_the_way(idx, delay, end, now) if self.chain else (None, -1)
         picks: Dict[int, List[str]] = {}
         if len(idx) == 1:
             picks[0] = ['only-choice']
         else:
-            for reason, key in (('closest-dl', due), ('min-state-change', delay),
-                                ('best-dd', due - end)):
+            criteria = [('closest-dl', due), ('min-state-change', delay), ('best-dd', due - end)]
+            if way is not None:
+                criteria.append(('on-the-way', way))
+            for reason, key in criteria:
                 m = min(k, len(idx))
                 order = np.argpartition(key, m - 1)[:m] if len(idx) > m else range(len(idx))
                 for p in order:
@@ -295,7 +304,28 @@ class Searcher:
             opens = float(self.v_open[j])
             out.append(Candidate(j, tr, float(arrive[p]), -INF, float(start[p]), float(end[p]),
                                  float(due[p]), 'absolute', max(0.0, opens - now), reasons))
+            if way is not None:
+                out[-1].deadline_cost = max(0.0, float(way[p])) if p != first and \
+                    float(due[first] - end[first]) < self.horizon() else 0.0
         return out, None
+
+    def horizon(self) -> float:
+        """Slack below which the approaching deadline counts (Figure 6.1's 3 x factor)."""
+        return 3.0 * self.weights.approaching_deadline
+
+    def _on_the_way(self, idx, delay, end, now):
+        """Return the time each ready task adds before the approaching deadline (4.7.2).
+
+        The approaching deadline is the ready task due first; going to task c first reaches
+        it at ``end_c + trip c -> it`` instead of ``now + direct trip``: the difference is the
+        slack c takes from it (0 for a task on the way). Returns (those times, its position).
+        """
+        due = self.v_due[idx]
+        first = int(self.np.argmin(due))
+        if not math.isfinite(float(due[first])):
+            return None, -1
+        u = int(idx[first])
+        return end + self.travel[idx, u] - (now + float(delay[first])), first
 
     def thin(self, cands: List[Candidate], now: float) -> List[Candidate]:
         """Section 4.2.2: keep dependents, nearest deadlines, smallest delays, least slack."""
@@ -519,7 +549,7 @@ class Searcher:
         child.features = Features(c.prereq_delay, c.transition.lower, deadline, c.rtt,
                                   self.sda.dependents[c.task],
                                   self.domain.score(prefix.world, self.tasks[c.task]),
-                                  ett, parent_ett - ett, sampled)
+                                  ett, parent_ett - ett, sampled, c.deadline_cost)
         child.score = expansion_score(child.features, self.weights)
 
     def select(self, p: Prefix) -> float:
@@ -602,6 +632,10 @@ class Searcher:
         if bad:
             return self._outcome(None, f'infeasible: {bad[1]}', stats, cpu0)
         clash = self.pair_conflict(root) if self.options.pair_check else None
+        if self.fast and self.options.deadline_chain and 2 <= n <= PAIR_MAX:
+            self._travel_matrix(root.world)
+            self.chain_opens = bool((self.v_open > root.now).any())
+            self.chain = True
         if clash:
             return self._outcome(None, f'infeasible: {clash}', stats, cpu0)
         front: List[Prefix] = [root]
@@ -778,8 +812,7 @@ class Searcher:
         if any(f is None for f in first):
             return None                   # the root's own check reports that task
         end = np.array(first, dtype=float) + dur
-        travel = np.stack([domain.vector_delays(t.state.update(world0, 0.0, 0.0, None, domain),
-                                                idx, optimistic=True) for t in tasks])
+        travel = self._travel_matrix(world0)
         for _ in range(PAIR_ROUNDS):
             late = np.maximum(end[:, None] + travel, opens[None, :]) + dur[None, :] \
                 > due[None, :] + EPS                  # late[i, j]: i before j misses j
@@ -804,6 +837,50 @@ class Searcher:
                             f'{due[i]:g})')
                 end[i] = start + dur[i]
         return None
+
+    def _travel_matrix(self, world0):
+        """Optimistic travel between every pair of task states (rows: from), built once."""
+        if getattr(self, 'travel', None) is None:
+            import numpy as np
+            domain = self.domain
+            idx = np.arange(len(self.tasks), dtype=np.int64)
+            self.travel = np.stack([
+                domain.vector_delays(t.state.update(world0, 0.0, 0.0, None, domain), idx,
+                                     optimistic=True) for t in self.tasks])
+        return self.travel
+
+    def chain_lateness(self, prefix: Prefix) -> float:
+        """Return how late the remaining deadlines fall when met one after another (4.7.3).
+
+        The update-deadline check asks whether each remaining task can still be reached on
+        its own; this asks whether the robot can still meet them all when it goes to them in
+        deadline order from the prefix's state (travel and durations chained, no waits but
+        the windows' openings). 0 means a completion exists that meets every deadline; more
+        means that completion misses one by that much (others may still meet them all).
+        Fast problems only (one window per task, travel vectors).
+        """
+        return max(0.0, -self.chain_slack(prefix))
+
+    def chain_slack(self, prefix: Prefix) -> float:
+        """Return the least slack of the deadline chain (chain_lateness; inf: no deadline)."""
+        np = self.np
+        mask = np.zeros(len(self.tasks), dtype=bool)
+        mask[np.fromiter(prefix.pending, dtype=np.int64, count=len(prefix.pending))] = True
+        seq = self.edd[mask[self.edd]]
+        if not len(seq):
+            return INF
+        first = float(self.domain.vector_delays(prefix.world, seq[:1], optimistic=True)[0])
+        legs = self.travel[seq[:-1], seq[1:]]
+        if self.chain_opens:
+            t, late = prefix.now, -INF
+            steps = np.concatenate(([first], legs))
+            for j, leg in zip(seq.tolist(), steps.tolist()):
+                t = max(t + leg, self.v_open[j]) + self.v_dur[j]
+                late = max(late, t - self.v_due[j])
+            return -late
+        ends = prefix.now + first + np.concatenate(([0.0], np.cumsum(legs))) + \
+            np.cumsum(self.v_dur[seq])
+        return -float((ends - self.v_due[seq]).max())
 
     def _dive(self, starts: List[Prefix], stats: Dict[str, object],
               until: Optional[float]) -> Optional[Prefix]:
@@ -855,7 +932,11 @@ class Searcher:
             if failure:
                 return [], ('deadline', failure[0], failure[1])
             return [], ('resource', 'resource', 'no feasible expansion')
-        if failure:
+        if failure and self.chain:
+            # The deadline chain watches these deadlines: a daughter that breaks one is a
+            # pruned expansion (potential-deadline), not a dead end of the search.
+            self.board.fire('potential-deadline')
+        elif failure:
             self.board.fire('deadline', failure[0])
             self.weights = self.board.weights()
         urgent = [c for c in live if abs(c.due - c.end) <= EPS and len(live) > 1]
@@ -871,12 +952,71 @@ class Searcher:
             self.rate(prefix, c, sampled)
             children.append(c.child)
         self._trace_ready(live, prefix.now)
+        if self.chain and len(live) > 1:
+            self._deadline_chain(prefix, live)
         if urgent:
             self.board.fire('delay-deadline')
             for c in live:
                 if c not in urgent:
                     c.child.score -= DELAYED      # kept for the backup queue only
         return children, None
+
+    def _daughters_chain_lateness(self, prefix: Prefix, live: List[Candidate]) -> List[float]:
+        """Return chain_lateness of each daughter from the parent's chain, O(N) in all.
+
+        A daughter's chain is the parent's less its task: the ends before that task move by
+        the trip to the chain's head, those after it also by the shortcut and the duration,
+        so prefix and suffix minima of the parent's slack terms give each daughter's.
+        """
+        np = self.np
+        mask = np.zeros(len(self.tasks), dtype=bool)
+        mask[np.fromiter(prefix.pending, dtype=np.int64, count=len(prefix.pending))] = True
+        seq = self.edd[mask[self.edd]]
+        m = len(seq)
+        where = {int(j): i for i, j in enumerate(seq.tolist())} if m else {}
+        legs = self.travel[seq[:-1], seq[1:]]
+        cum = np.concatenate(([0.0], np.cumsum(legs)))           # trip from the head to i
+        terms = self.v_due[seq] - cum - np.cumsum(self.v_dur[seq])  # slack + start of chain
+        before = np.minimum.accumulate(np.concatenate(([INF], terms)))[:m]   # min over i < k
+        after = np.concatenate((np.minimum.accumulate(terms[::-1])[::-1][1:], [INF]))  # i > k
+        out = []
+        for c in live:
+            j, t0 = c.task, c.child.now
+            k = where.get(j)
+            if k is None:
+                slack = float(terms.min()) - t0 - self.travel[j, seq[0]] if m else INF
+            elif m == 1:
+                slack = INF
+            else:
+                head = seq[1] if k == 0 else seq[0]
+                start = t0 + float(self.travel[j, head])
+                slack = float(before[k]) - start
+                if k < m - 1:
+                    gain = float(self.v_dur[j]) + (float(legs[0]) if k == 0 else
+                                                   float(legs[k - 1] + legs[k]
+                                                         - self.travel[seq[k - 1], seq[k + 1]]))
+                    slack = min(slack, float(after[k]) - start + gain)
+            out.append(max(0.0, -slack))
+        return out
+
+    def _deadline_chain(self, prefix: Prefix, live: List[Candidate]) -> None:
+        """Potential-deadline critic over the chain of deadlines (4.7.3): set daughters aside.
+
+        A daughter after which the remaining deadlines can no longer be met in deadline
+        order, while a sister's can, goes to the backup queue only (as the delay-deadline
+        critic's siblings do): it may still have a completion, but it is where the update
+        deadline failures of the next steps come from.
+        """
+        late = [self.chain_lateness(c.child) for c in live] if self.chain_opens \
+            else self._daughters_chain_lateness(prefix, live)
+        if min(late) > EPS or max(late) <= EPS:
+            return
+        self.board.fire('potential-deadline')
+        for c, lateness in zip(live, late):
+            if lateness > EPS:
+                c.child.score -= DELAYED
+                self._say(f'  {self.tasks[c.task].name}: the deadlines after it cannot all be '
+                          f'met in order (by {lateness:g})')
 
     def _potential_deadline(self, cands: List[Candidate]) -> List[Candidate]:
         """Potential-deadline critic: drop expansions that would sink the nearest deadline."""
@@ -961,6 +1101,7 @@ class Searcher:
         stats['critics_fired'] = dict(self.board.fired)
         stats['thinned'] = self.thinned
         stats['final_weights'] = self.weights.as_dict()
+        stats['peak_weights'] = self.board.peak_weights()
         stats['cpu_time'] = round(_time.process_time() - cpu0, 6)
         stats['strategy'] = self.strategy
         status = self.status

@@ -17,7 +17,7 @@ from bumpers_ros.schedule.search import Searcher, SearchOptions, STRATEGIES
 PROPAGATE_MAX_TASKS = 300
 OPTIONS = ('improve', 'propagate', 'front', 'bushiness', 'backup', 'backup_factor', 'thin',
            'max_expansions', 'weights', 'strategy', 'optimize', 'optimize_expansions',
-           'loops', 'time_limit')
+           'loops', 'time_limit', 'deadline_chain')
 
 
 def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
@@ -27,7 +27,9 @@ def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
     Options: improve (bool), propagate (bool), front, bushiness, backup, backup_factor,
     thin, max_expansions, weights (mapping of Table 6.2 factors), strategy (best, depth,
     score), optimize, optimize_expansions, loops, time_limit (s: then the best so far and
-    ``stats.status = 'budget_exhausted'``). ``progress`` gets a dict every 2 s of search.
+    ``stats.status = 'budget_exhausted'``), deadline_chain (bool: the deadline-chain
+    critic and the on-the-way rating, docs/scheduler.md "The search").
+    ``progress`` gets a dict every 2 s of search.
     """
     cpu0 = _time.process_time()
     opts = {**problem.options, **options}
@@ -41,7 +43,8 @@ def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
         max_expansions=opts.get('max_expansions'), weights=weights,
         strategy=opts.get('strategy'), optimize=opts.get('optimize'),
         optimize_expansions=opts.get('optimize_expansions'),
-        time_limit=opts.get('time_limit'), progress=progress)
+        time_limit=opts.get('time_limit'), progress=progress,
+        deadline_chain=opts.get('deadline_chain', True))
     if search_opts.strategy not in STRATEGIES + (None,):
         raise TypeError(f'solve: strategy must be one of {", ".join(STRATEGIES)}, got '
                         f'{search_opts.strategy!r}')
