@@ -18,3 +18,10 @@ simulator:
                               # commands apply and counters go out once a tick, so at RTF 20 a
                               # tick of 0.01 s (0.2 s of sim) lagged the interpreter's servo enough
                               # to put second_left's turn into a wall (seeds 0, 3)
+    max_tick: 0.1             # s of sim time one tick may run at most: the tick period is
+                              # min(wall_period, max_tick / real_time_factor), and a late tick
+                              # (a loaded machine) slows the sim instead of jumping (seed 0 at
+                              # RTF 50 with 0.2 s ticks collided in the second_left turn)
+    clock_rate: 50.0          # Hz of wall time at most for /clock (sim time for use_sim_time
+                              # nodes): each one costs every such node a callback, so one per
+                              # 4 ms tick kept the idle planner nodes 12 % busy each

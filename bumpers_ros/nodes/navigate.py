@@ -107,11 +107,14 @@ def _navigate(args, m, goal, start) -> int:
     truth: List[Tuple[float, float]] = []
     belief: List[Tuple[float, float]] = []
     hits: List[Tuple[float, float]] = []
+    traced: List[Tuple[float, float]] = []     # the interpreter's believed path (markers)
 
     def on_markers(msg):
         for mk in msg.markers:
             if mk.ns == 'sonar_hits':
                 hits[:] = [(p.x, p.y) for p in mk.points]
+            elif mk.ns == 'believed_path' and state['route']:
+                traced[:] = [(p.x, p.y) for p in mk.points]
 
     def on_route(msg):
         try:
@@ -131,6 +134,8 @@ def _navigate(args, m, goal, start) -> int:
             return
         if state['route'] and doc['goal_id'] == state['route']['goal_id']:
             state['status'] = doc
+            if 'clock0' not in state and isinstance(doc.get('stamp'), (int, float)):
+                state['clock0'] = (time.monotonic(), float(doc['stamp']))
             b = doc.get('belief') or {}
             if 'x' in b:
                 belief.append((float(b['x']), float(b['y'])))
@@ -142,6 +147,7 @@ def _navigate(args, m, goal, start) -> int:
             return
         if state['route'] and doc['goal_id'] == state['route']['goal_id']:
             state['result'] = doc
+            state['clock1'] = (time.monotonic(), doc.get('stamp'))
 
     def on_event(msg):
         try:
@@ -234,7 +240,15 @@ def _navigate(args, m, goal, start) -> int:
               + (f', belief ({b["x"]:.2f}, {b["y"]:.2f})' if 'x' in b else ''))
         code = 0 if res['outcome'] == 'arrived' else 1
         if args.out:
-            _write_out(args, m, goal, start, res, truth, belief, hits)
+            wall = time.monotonic() - t0
+            t_end = time.monotonic() + 1.0     # the last markers; the truth after the coast
+            while time.monotonic() < t_end:
+                rclpy.spin_once(node, timeout_sec=0.1)
+            # the markers' path has a point every 5 cm; the statuses come at 4 Hz of wall time
+            _write_out(args, m, goal, start, res, truth, traced or belief, hits,
+                       {'goal_id': res['goal_id'], 'wall_s': round(wall, 2),
+                        'route_length_m': state['route'].get('length'),
+                        'sim_rtf': _achieved_rtf(state.get('clock0'), state.get('clock1'))})
         return code
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
@@ -243,7 +257,15 @@ def _navigate(args, m, goal, start) -> int:
         rclpy.try_shutdown()
 
 
-def _write_out(args, m, goal, start, res, truth, belief, hits) -> None:
+def _achieved_rtf(first, last):
+    """Sim seconds per wall second between two (monotonic, sim stamp) pairs; None if unknown."""
+    if not first or not last or not isinstance(last[1], (int, float)):
+        return None
+    wall, sim = last[0] - first[0], float(last[1]) - first[1]
+    return round(sim / wall, 2) if wall > 0.5 and sim > 0 else None
+
+
+def _write_out(args, m, goal, start, res, truth, belief, hits, run=None) -> None:
     """result.json, summary.txt and run.png (the route renderer) into --out."""
     out = Path(args.out).expanduser()
     out.mkdir(parents=True, exist_ok=True)
@@ -251,8 +273,11 @@ def _write_out(args, m, goal, start, res, truth, belief, hits) -> None:
     summary = {'map': m.name, 'goal': args.to, 'seed': args.seed, 'outcome': res['outcome'],
                'reason': res.get('reason'), 'time_s': res.get('time'),
                'distance_m': res.get('distance'), 'final_error_m': err,
+               'final_pose': [round(v, 4) for v in truth[-1]] if truth else None,
+               **(run or {}),
                'note': ('final error: the true pose against the nominal goal (the '
-                        "map's uncertain groups move the real one)")}
+                        "map's uncertain groups move the real one); sim_rtf: sim seconds "
+                        'per wall second from the first status to the result')}
     (out / 'result.json').write_text(json.dumps({'result': res, 'summary': summary}, indent=1))
     (out / 'summary.txt').write_text('\n'.join(f'{k}: {v}' for k, v in summary.items()) + '\n')
     try:

@@ -7,7 +7,7 @@
 * ``/robot/joint_states`` and ``/robot/sonar`` in (the robot's own counters and sonar: never
   ``/sim/ground_truth``), ``/sim/collision`` in (the bumper switch); ``/robot/cmd`` and
   ``/robot/ping`` out;
-* ``/bumpers/status`` (``bumpers/status/1``, 4 Hz while running), ``/bumpers/result``
+* ``/bumpers/status`` (``bumpers/status/1``, 4 Hz of wall time while running), ``/bumpers/result``
   (latched ``bumpers/result/1``), ``/bumpers/events``;
 * for RViz (fixed frame ``map``): ``/bumpers/belief_pose`` (PoseStamped) and
   ``/robot_interpreter/sonar`` (MarkerArray: the believed path, the last beam, the hits);
@@ -28,6 +28,7 @@ import time
 from typing import Any, Deque, Dict, Optional, Tuple
 
 from geometry_msgs.msg import Point, PoseStamped
+from rclpy.clock import Clock as RclpyClock, ClockType
 from sensor_msgs.msg import JointState, Range
 from std_msgs.msg import Empty, String
 from std_srvs.srv import Trigger
@@ -114,11 +115,20 @@ class RobotInterpreter(BumpersNode):
         self.routes: Dict[str, dict] = {}
         self.finished: Deque[str] = deque(maxlen=MAX_FINISHED)
         self.heads: Deque[Tuple[float, float]] = deque(maxlen=200)
+        # wall s from the simulator's publishing of each counters message to this node taking
+        # it, over the running goal: the closed loop over DDS reacts this much late (x RTF in
+        # sim time), which a loaded machine makes long (docs/interpreter.md)
+        self.lags: Deque[float] = deque(maxlen=100_000)
         self.last_stamp: Optional[float] = None
         self.last_encoder = 0.0
         self.started_ns = time.time_ns()        # a schedule sent before this is stale
         rate = float(self.get_parameter('status_rate').value)
-        self.create_timer(1.0 / max(rate, 0.1), self._publish_status)
+        # status, pose and markers (a marker array of the believed path and the hits takes
+        # about 4 ms to build and send) go out at status_rate Hz of steady wall time: on the
+        # sim clock (use_sim_time) at RTF 20 they went out at 80 Hz, a fifth of the node's
+        # time, and delayed its answers to the counters and the sonar
+        self.create_timer(1.0 / max(rate, 0.1), self._publish_status,
+                          clock=RclpyClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'ready on map {self.map.name}')
 
     # --- pipeline input ---------------------------------------------------------------
@@ -168,6 +178,7 @@ class RobotInterpreter(BumpersNode):
                          remember=True)
             return
         self.goal_id = goal_id
+        self.lags.clear()
         ex = Executor(program, self.map, self.robot, self.limits,
                       log=lambda text: self.get_logger().info(text))
         ex.goal_tolerance = float(self.get_parameter('goal_tolerance').value)
@@ -180,7 +191,7 @@ class RobotInterpreter(BumpersNode):
                    'instructions', goal_id=goal_id)
 
     # --- robot input --------------------------------------------------------------------
-    def _on_joints(self, msg: JointState) -> None:
+    def _on_joints(self, msg: JointState, info: dict) -> None:
         try:
             values = dict(zip(msg.name, msg.position))
             enc, steer, head = (float(values[k]) for k in ('drive_wheel', 'steering', 'head'))
@@ -201,6 +212,9 @@ class RobotInterpreter(BumpersNode):
         ex = self.executor_
         if ex is None or ex.outcome is not None:
             return
+        sent = info.get('source_timestamp') or 0       # ns, the writer's clock
+        if sent > 0:
+            self.lags.append(max(time.time_ns() - sent, 0) * 1e-9)
         if jumped:
             # the robot restarted (a new simulator run): its counters and clock began again,
             # so the running program's belief means nothing any more; end the goal
@@ -263,6 +277,11 @@ class RobotInterpreter(BumpersNode):
         fields: Dict[str, Any] = {'goal_id': goal_id, 'outcome': outcome, 'reason': reason,
                                   'belief': None, 'time': 0.0, 'distance': 0.0,
                                   'instructions': 0, 'stamp': self.last_stamp}
+        if self.lags and goal_id == self.goal_id:
+            v = sorted(self.lags)
+            fields['counters_lag'] = {'median': round(v[len(v) // 2], 4),
+                                      'p95': round(v[int(0.95 * (len(v) - 1))], 4),
+                                      'max': round(v[-1], 4), 'count': len(v)}
         if out is not None:
             fields.update(belief={'x': out.belief[0], 'y': out.belief[1],
                                   'yaw': out.belief[2]},

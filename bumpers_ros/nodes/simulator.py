@@ -11,6 +11,7 @@ sim seconds per wall second.
 import math
 import sys
 import time
+from typing import Tuple
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
@@ -52,6 +53,25 @@ def stamp(t: float) -> Time:
     """Convert sim seconds to a builtin_interfaces/Time."""
     sec = int(math.floor(t))
     return Time(sec=sec, nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
+
+
+def tick_period(wall_period: float, max_tick: float, rtf: float) -> float:
+    """Wall seconds between ticks: ``wall_period``, shorter when a tick would pass max_tick."""
+    return min(wall_period, max_tick / rtf)
+
+
+def tick_steps(budget: float, elapsed: float, rtf: float, dt: float,
+               max_tick: float) -> Tuple[int, float]:
+    """Return the steps one tick runs after ``elapsed`` wall s and the sim s carried on.
+
+    A tick runs at most ``max_tick`` of sim time (the robot's control period: commands apply
+    and counters go out once a tick), so a late tick on a loaded machine slows the sim down
+    instead of running a long stretch blind; one more tick's worth is carried so the timer's
+    jitter does not slow it. At most MAX_STEPS_PER_TICK steps: the node keeps serving.
+    """
+    budget = min(budget + max(elapsed, 0.0) * rtf, 2.0 * max_tick)
+    n = min(int(budget / dt + 1e-9), int(max_tick / dt + 1e-9), MAX_STEPS_PER_TICK)
+    return n, budget - n * dt
 
 
 def sonar_range(r: SonarReading) -> float:
@@ -117,7 +137,8 @@ class SimulatorNode(BumpersNode):
                 dynamic_typing=numeric, read_only=name not in RUNTIME,
                 description='' if name in RUNTIME else 'read at start: restart to change it'))
         get = lambda n: self.get_parameter(n).value  # noqa: E731
-        for name in ('real_time_factor', 'wall_period', 'state_rate', 'step'):
+        for name in ('real_time_factor', 'wall_period', 'state_rate', 'step', 'max_tick',
+                     'clock_rate'):
             value = get(name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                     math.isfinite(value) and value > 0):
@@ -127,6 +148,13 @@ class SimulatorNode(BumpersNode):
                 math.isfinite(rate) and rate >= 0):
             raise StartupError(f'parameter sonar_rate: {rate!r} must be a number >= 0')
         self.rtf = float(get('real_time_factor'))
+        self.wall_period = float(get('wall_period'))
+        self.max_tick = float(get('max_tick'))
+        self.clock_period = 1.0 / float(get('clock_rate'))
+        self._next_clock = 0.0
+        if self.max_tick < float(get('step')):
+            raise StartupError(f'parameter max_tick: {self.max_tick!r} must be at least the '
+                               f'step ({get("step")!r} s)')
         try:
             nominal = load_map(self.map_file())
             robot = load_robot(self.robot_file())
@@ -166,8 +194,20 @@ class SimulatorNode(BumpersNode):
         self._budget = 0.0
         self._last = time.monotonic()
         self._publish_state()
+        self.timer = None
+        self._start_timer()
+
+    def _start_timer(self) -> None:
+        """Tick every min(wall_period, max_tick / real_time_factor) s of the steady clock.
+
+        A tick is the robot's control period (commands apply, counters go out once a tick), so
+        at a high real-time factor the period shrinks to keep a tick within max_tick of sim.
+        """
+        if self.timer is not None:
+            self.destroy_timer(self.timer)
         # the sim is the clock: it ticks on the steady wall clock even if use_sim_time is set
-        self.timer = self.create_timer(float(get('wall_period')), self.on_tick,
+        self.timer = self.create_timer(tick_period(self.wall_period, self.max_tick, self.rtf),
+                                       self.on_tick,
                                        clock=RclpyClock(clock_type=ClockType.STEADY_TIME))
 
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -186,6 +226,7 @@ class SimulatorNode(BumpersNode):
         for p in params:
             if p.name == 'real_time_factor':
                 self.rtf = float(p.value)
+                self._start_timer()
             elif p.name == 'state_rate':
                 self.state_period = 1.0 / float(p.value)
             elif p.name == 'sonar_rate':
@@ -240,12 +281,9 @@ class SimulatorNode(BumpersNode):
     # --- stepping -----------------------------------------------------------------------
     def on_tick(self) -> None:
         now = time.monotonic()
-        self._budget += min(now - self._last, 0.1) * self.rtf
+        n, self._budget = tick_steps(self._budget, now - self._last, self.rtf, self.sim.dt,
+                                     self.max_tick)
         self._last = now
-        n = int(self._budget / self.sim.dt + 1e-9)
-        self._budget -= n * self.sim.dt
-        if n > MAX_STEPS_PER_TICK:     # a huge real_time_factor: run behind, stay responsive
-            n, self._budget = MAX_STEPS_PER_TICK, 0.0
         for _ in range(n):
             for ev in self.sim.step():
                 if isinstance(ev, SonarReading):
@@ -256,7 +294,14 @@ class SimulatorNode(BumpersNode):
         # wall time, and the counters are cumulative, so the newest state is the one that counts
         if self.sim.time >= self._next_state - 1e-9:
             self._publish_state()
-        self.pub_clock.publish(Clock(clock=stamp(self.sim.time)))
+        # /clock at most clock_rate Hz of wall time: every use_sim_time node takes each one
+        # (about 0.5 ms of rclpy's executor), and at a tick rate of 250 Hz that kept each
+        # idle planner node 12 % busy and the interpreter from its counters and sonar
+        if now >= self._next_clock:
+            self._next_clock += self.clock_period
+            if self._next_clock < now:
+                self._next_clock = now + self.clock_period
+            self.pub_clock.publish(Clock(clock=stamp(self.sim.time)))
 
     # --- outputs ------------------------------------------------------------------------
     def _publish_state(self) -> None:

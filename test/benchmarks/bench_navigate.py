@@ -1,24 +1,29 @@
 """Closed-loop navigation benchmark: success over seeds, against two baselines (issue 11).
 
-Runs on the pure-Python simulator (the ROS path adds only transport): for each seed the
-uncertain groups are drawn from the seed, the route comes from the route planner, the
-program from the interpreter's compiler on the test fixture's itinerary (the hand-built
-schedule of test/interpret_fixtures.py), and three controllers drive the same world:
+Runs on the pure-Python simulator (the ROS path adds only transport; ``--ros-seeds`` runs it
+over DDS). For each route and seed the uncertain groups are drawn from the seed, and three
+controllers drive the same world from the same start:
 
-* ``bumpers``: the interpreter's executor (belief from counters + sonar, loops on events);
+* ``bumpers``: the real chain, as the nodes chain it: the route planner's route, the plan
+  instantiator's problem, the task scheduler's itinerary, the compiler's program and the
+  executor (belief from counters + sonar, loops ended on their events);
 * ``dead_reckoning``: the same route driven open-loop on the counters (pure pursuit on the
   encoder and steering counter, no sonar);
-* ``wall_follower``: a reactive right-wall follower with the same single sonar at -45 deg and
-  no plan, that turns left into the first opening after the route's turn window opens and
-  stops after the route's remaining length (the best a planless follower can be told).
+* ``wall_follower``: a reactive wall follower with the same single sonar at 45 deg toward the
+  route's first wall and no plan, that turns toward the route's first turn into the first
+  opening after the turn window opens and stops after the route's remaining length (the best
+  a planless follower can be told).
+
+A route is ``map:goal[:start]`` (start: a place; default the map's robot_start). Success: the
+program ended ``arrived`` (the baselines: stopped), within 0.5 m of the true goal, no
+collision.
 
 Usage: ``make bench BENCH=navigate`` or
-``.venv/bin/python test/benchmarks/bench_navigate.py [--seeds 50] [--maps second_left]``.
+``.venv/bin/python test/benchmarks/bench_navigate.py [--seeds 50] [--routes second_left:lab]``.
 """
 
 import argparse
 from concurrent.futures import ProcessPoolExecutor
-import json
 import math
 import os
 from pathlib import Path
@@ -29,49 +34,53 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / 'test'))
 
-GOALS = {'second_left': ['lab'], 'hall_132': ['end'], 'office': ['room_101']}
+ROUTES = ['second_left:lab', 'office:room_101:lobby', 'office:room_202:lobby',
+          'office:room_404:lobby', 'rooms_hall_l_turn:leg_end', 'three_branches_right:third',
+          'hall_132:end']
 
 
-def _world(map_name, seed):
+def _spec(route: str):
+    """Split ``map:goal[:start]`` into (map file, goal, start or None)."""
+    parts = route.split(':') + ['']
+    return str(ROOT / 'maps' / f'{parts[0]}.yaml'), parts[1], parts[2] or None
+
+
+def _world(route: str):
     from bumpers_ros.sim.model import robot_model
+    from bumpers_ros.world.map import load_map
     from bumpers_ros.world.robot import load_robot
     from interpret_fixtures import plan_route
-    m, route = plan_route(str(ROOT / 'maps' / f'{map_name}.yaml'), GOALS[map_name][0])
-    return m, route, robot_model(load_robot(str(ROOT / 'config' / 'robot.yaml')))
+    map_file, goal, start = _spec(route)
+    pose = tuple(load_map(map_file).resolve_place(start)) if start else None
+    m, payload = plan_route(map_file, goal, start=pose)
+    return m, payload, robot_model(load_robot(str(ROOT / 'config' / 'robot.yaml'))), goal, start
 
 
-def run_bumpers(map_name, seed):
-    """One closed-loop run of the interpreter; (outcome, error m, sim s, wall s, route m)."""
-    from bumpers_ros.interpret import compile_schedule, Executor, RobotLimits
-    from bumpers_ros.interpret.robot import run_simulation, SimulationRobot
-    from bumpers_ros.sim.simulation import Simulation
-    from interpret_fixtures import itinerary
-    m, route, model = _world(map_name, seed)
-    prog = compile_schedule(itinerary(route, m), route)
-    goal = GOALS[map_name][0]
-    with Simulation(m, model, seed=seed) as sim:
-        ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(model))
-        t0 = time.perf_counter()
-        run = run_simulation(sim, ex, timeout=900)
-        wall = time.perf_counter() - t0
-        g = sim.world.places[goal]
-        err = math.hypot(run.final_truth[0] - g.x, run.final_truth[1] - g.y)
-        ok = run.outcome.outcome == 'arrived' and err <= 0.5 and run.collisions == 0
-        return ('ok' if ok else run.outcome.outcome, err, run.outcome.time, wall,
-                route['length'])
+def run_bumpers(route: str, seed: int):
+    """One closed-loop run of the real chain; (outcome, error m, sim s, wall s, route m)."""
+    from interpret_fixtures import planned, run_itinerary
+    map_file, goal, start = _spec(route)
+    m, payload, doc = planned(map_file, goal, start)
+    t0 = time.perf_counter()
+    run, _, world = run_itinerary(m, payload, doc, seed, timeout=1200, start=start)
+    wall = time.perf_counter() - t0
+    g = world.places[goal]
+    err = math.hypot(run.final_truth[0] - g.x, run.final_truth[1] - g.y)
+    ok = run.outcome.outcome == 'arrived' and err <= 0.5 and run.collisions == 0
+    return ('ok' if ok else ('collided' if run.collisions else run.outcome.outcome), err,
+            run.outcome.time, wall, payload['length'])
 
 
-def run_dead_reckoning(map_name, seed):
+def run_dead_reckoning(route: str, seed: int):
     """Drive the same route on the counters alone (no sonar)."""
     from bumpers_ros.interpret.belief import Belief, BeliefSettings
     from bumpers_ros.interpret.geometry import Polyline, pure_pursuit
     from bumpers_ros.sim.simulation import Simulation
-    m, route, model = _world(map_name, seed)
-    goal = GOALS[map_name][0]
-    path = Polyline(route['path'])
-    with Simulation(m, model, seed=seed) as sim:
-        st = route['segments'][0]['entry']
-        b = Belief.at(BeliefSettings(), st['x'], st['y'], st['yaw'])
+    m, payload, model, goal, start = _world(route)
+    path = Polyline(payload['path'])
+    with Simulation(m, model, seed=seed, start=start) as sim:
+        st = sim.start
+        b = Belief.at(BeliefSettings(), st.x, st.y, st.yaw)
         enc, s = 0.0, 0.0
         sim.command(drive=model.speeds[1])
         collided = False
@@ -89,7 +98,7 @@ def run_dead_reckoning(map_name, seed):
             sim.command(steering=round(pure_pursuit(b.x, b.y, b.yaw, (x, y), model.wheelbase,
                                                     model.steer_limit) / model.steer_step)
                         * model.steer_step)
-        return _stop_and_score(sim, goal, collided, route)
+        return _stop_and_score(sim, goal, collided, payload)
 
 
 def _stop_and_score(sim, goal, collided, route):
@@ -103,19 +112,24 @@ def _stop_and_score(sim, goal, collided, route):
             0.0, route['length'])
 
 
-def run_wall_follower(map_name, seed):
-    """Follow the right wall reactively (one sonar at -45 deg), left into an opening."""
+def run_wall_follower(route: str, seed: int):
+    """Follow the route's first wall reactively (one sonar at 45 deg), turn into an opening."""
     from bumpers_ros.sim.simulation import Simulation
-    m, route, model = _world(map_name, seed)
-    goal = GOALS[map_name][0]
-    seg0 = route['segments'][0]
+    from bumpers_ros.sim.tricycle import wrap
+    m, payload, model, goal, start = _world(route)
+    segs = payload['segments']
+    seg0 = next((g for g in segs if g['feedback'] == 'follow_wall'), segs[0])
+    wall_side = 1.0 if seg0['wall']['side'] == 'left' else -1.0
     hold = seg0['wall']['distance'] * math.sqrt(2) / math.cos(math.radians(10))
-    lm = seg0['landmark']
-    window_lo = (lm.get('bounds') or [0.0, 0.0])[0]
-    rest = route['length'] - seg0['length']
-    with Simulation(m, model, seed=seed) as sim:
-        sim.command(drive=model.speeds[1], head=-math.pi / 4)
-        collided, phase, turned_at, look = False, 0, None, -math.pi / 4
+    window_lo = (seg0['landmark'].get('bounds') or [0.0, 0.0])[0]
+    rest = payload['length'] - seg0['length']
+    later = [g for g in segs if g['index'] > seg0['index'] and g['feedback'] == 'follow_wall']
+    turn = wrap(later[0]['entry']['yaw'] - seg0['exit']['yaw']) if later else 0.0
+    turn_side = 1.0 if turn >= 0 else -1.0
+    side_look = wall_side * math.pi / 4
+    with Simulation(m, model, seed=seed, start=start) as sim:
+        sim.command(drive=model.speeds[1], head=side_look)
+        collided, phase, turned_at, look = False, 0, None, side_look
         while sim.time < 900 and not collided:
             sim.ping()
             for ev in sim.run(0.5):
@@ -125,110 +139,26 @@ def run_wall_follower(map_name, seed):
                 enc = sim.counters().encoder
                 if phase == 0:
                     r = ev.range if ev.kind != 'none' else model.d_max
-                    if abs(ev.head_counter - look) < 0.05 and look < 0:
+                    if abs(ev.head_counter - look) < 0.05 and look == side_look:
                         err = max(min(r - hold, 0.5), -0.5)
-                        sim.command(steering=-err * 0.6)
-                    if enc > window_lo - 1.0 and look < 0:
-                        look = math.pi / 2
+                        sim.command(steering=wall_side * err * 0.6)
+                    if later and enc > window_lo - 1.0 and look == side_look:
+                        look = turn_side * math.pi / 2
                         sim.command(head=look, drive=model.speeds[0])
-                    elif look > 0 and abs(ev.head_counter - look) < 0.05 and \
+                    elif look != side_look and abs(ev.head_counter - look) < 0.05 and \
                             ev.kind == 'none':
                         phase, turned_at = 1, enc
-                        sim.command(steering=math.radians(30))
+                        sim.command(steering=turn_side * math.radians(30))
+                    elif not later and enc > payload['length']:
+                        phase = 3
                 elif phase == 1 and enc - turned_at > 1.0:
-                    sim.command(steering=0.0, head=-math.pi / 4)
+                    sim.command(steering=0.0, head=side_look)
                     phase = 2
                 elif phase == 2 and enc - turned_at > rest:
                     phase = 3
             if phase == 3:
                 break
-        return _stop_and_score(sim, goal, collided, route)
-
-
-def _rss_kib(pid: int) -> int:
-    try:
-        for line in open(f'/proc/{pid}/status'):
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1])
-    except OSError:
-        pass
-    return 0
-
-
-def ros_goals(n: int, rtf: float, map_name: str = 'second_left.yaml') -> int:
-    """N goals in a row on one bringup (all five nodes over DDS): outcomes and memory growth."""
-    import signal
-    import subprocess
-    import rclpy
-    from nav_msgs.srv import GetPlan
-    from std_msgs.msg import String
-    from std_srvs.srv import Trigger
-    from bumpers_ros.nodes.common import LATCHED
-    exe_dir = Path(os.environ.get('BUMPERS_INSTALL', ROOT / 'install')) / 'lib' / 'bumpers_ros'
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    log_path = ROOT / 'log' / 'bench_navigate_bringup.log'
-    log_path.parent.mkdir(exist_ok=True)
-    log = open(log_path, 'w')
-    bring = subprocess.Popen([str(exe_dir / 'bringup'), '--map', map_name, '--seed', '3',
-                              '--real-time-factor', str(rtf)], env=env, stdout=log,
-                             stderr=subprocess.STDOUT, start_new_session=True)
-    rclpy.init()
-    node = rclpy.create_node('bench_navigate_goals')
-    results, routes = [], []
-    node.create_subscription(String, '/bumpers/result', results.append, LATCHED)
-    node.create_subscription(String, '/bumpers/route', routes.append, LATCHED)
-    nav = node.create_client(GetPlan, '/bumpers/navigate')
-    reset = node.create_client(Trigger, '/sim/reset')
-    try:
-        t0 = time.time()
-        while not (nav.service_is_ready() and reset.service_is_ready()) and \
-                time.time() - t0 < 60:
-            rclpy.spin_once(node, timeout_sec=0.2)
-        children = [int(p) for p in subprocess.run(
-            ['pgrep', '-P', str(bring.pid)], capture_output=True, text=True).stdout.split()]
-        names = {pid: next((a.rsplit('/', 1)[-1] for a in
-                            open(f'/proc/{pid}/cmdline').read().split('\0')
-                            if '/lib/bumpers_ros/' in a), str(pid)) for pid in children}
-        rss0 = {pid: _rss_kib(pid) for pid in children}
-        outcomes = []
-        goals = [(24.75, 9.0), (28.5, 1.5)]
-        for k in range(n):
-            fut = reset.call_async(Trigger.Request())
-            rclpy.spin_until_future_complete(node, fut, timeout_sec=10)
-            seen = len(routes)
-            req = GetPlan.Request()
-            req.goal.header.frame_id = 'map'
-            req.goal.pose.position.x, req.goal.pose.position.y = goals[k % 2]
-            fut = nav.call_async(req)
-            rclpy.spin_until_future_complete(node, fut, timeout_sec=30)
-            t1 = time.time()
-            while len(routes) <= seen and time.time() - t1 < 20:
-                rclpy.spin_once(node, timeout_sec=0.1)
-            gid = json.loads(routes[-1].data)['goal_id'] if len(routes) > seen else None
-            res = None
-            while res is None and time.time() - t1 < 600:
-                rclpy.spin_once(node, timeout_sec=0.1)
-                mine = [json.loads(r.data) for r in results
-                        if json.loads(r.data).get('goal_id') == gid]
-                res = mine[-1] if mine else None
-            outcomes.append(res['outcome'] if res else 'no result')
-            print(f'  goal {k + 1}: {outcomes[-1]} ({time.time() - t1:.0f} s wall)', flush=True)
-        print(f'\n{n} goals on one bringup ({map_name}, RTF {rtf:g}, log {log_path}): '
-              + ', '.join(f'{o} {outcomes.count(o)}' for o in sorted(set(outcomes))))
-        print('| node | RSS before MiB | after MiB | growth MiB |')
-        print('|---|---|---|---|')
-        for pid in children:
-            a, b = rss0[pid] / 1024, _rss_kib(pid) / 1024
-            print(f'| {names[pid]} | {a:.1f} | {b:.1f} | {b - a:+.1f} |')
-        return 0
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        bring.send_signal(signal.SIGINT)
-        try:
-            bring.wait(20)
-        except subprocess.TimeoutExpired:
-            bring.kill()
+        return _stop_and_score(sim, goal, collided, payload)
 
 
 RUNNERS = {'bumpers': run_bumpers, 'dead_reckoning': run_dead_reckoning,
@@ -236,27 +166,37 @@ RUNNERS = {'bumpers': run_bumpers, 'dead_reckoning': run_dead_reckoning,
 
 
 def _job(args):
-    name, map_name, seed = args
+    name, route, seed = args
     try:
-        return name, map_name, seed, RUNNERS[name](map_name, seed)
+        return name, route, seed, RUNNERS[name](route, seed)
     except Exception as exc:            # a crash is a failure of that run, not of the bench
-        return name, map_name, seed, ('error: ' + str(exc)[:60], math.nan, 0.0, 0.0, 0.0)
+        return name, route, seed, ('error: ' + str(exc)[:60], math.nan, 0.0, 0.0, 0.0)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--seeds', type=int, default=50)
-    ap.add_argument('--maps', nargs='+', default=['second_left', 'hall_132'])
+    ap.add_argument('--routes', nargs='+', default=ROUTES, metavar='MAP:GOAL[:START]')
     ap.add_argument('--controllers', nargs='+', default=list(RUNNERS))
     ap.add_argument('--jobs', type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument('--verbose', action='store_true')
     ap.add_argument('--ros-goals', type=int, default=0,
                     help='instead: this many goals in a row on one bringup (over DDS)')
-    ap.add_argument('--rtf', type=float, default=20.0, help='simulator speed for --ros-goals')
+    ap.add_argument('--ros-seeds', type=int, default=0,
+                    help='instead: this many seeds per --ros-maps goal through navigate --launch')
+    ap.add_argument('--ros-maps', nargs='+', default=['second_left:lab'], metavar='MAP:GOAL',
+                    help='goals of --ros-seeds (e.g. office:room_101)')
+    ap.add_argument('--ros-jobs', type=int, default=min(2, os.cpu_count() or 1),
+                    help='--ros-seeds runs at a time, each with its own ROS_DOMAIN_ID (71..79)')
+    ap.add_argument('--rtf', type=float, default=20.0,
+                    help='simulator speed for --ros-goals and --ros-seeds')
     a = ap.parse_args(argv)
-    if a.ros_goals:
-        return ros_goals(a.ros_goals, a.rtf)
-    jobs = [(c, mp, s) for mp in a.maps for c in a.controllers for s in range(a.seeds)]
+    if a.ros_goals or a.ros_seeds:
+        from _navigate_ros import ros_goals, ros_seeds
+        if a.ros_goals:
+            return ros_goals(a.ros_goals, a.rtf)
+        return ros_seeds(a.ros_maps, a.ros_seeds, a.rtf, a.ros_jobs)
+    jobs = [(c, mp, s) for mp in a.routes for c in a.controllers for s in range(a.seeds)]
     t0 = time.time()
     results = {}
     with ProcessPoolExecutor(a.jobs) as pool:
@@ -265,9 +205,9 @@ def main(argv=None) -> int:
             if a.verbose or not res[0] == 'ok':
                 print(f'  {mp} {name} seed {seed}: {res[0]} err {res[1]:.2f} m', flush=True)
     fast = 0.3048
-    print(f'\n{a.seeds} seeds per map, pure-Python simulator, {a.jobs} processes, '
-          f'{time.time() - t0:.0f} s wall')
-    print('| map | controller | success | collided | final error median m | '
+    print(f'\n{a.seeds} seeds per route, pure-Python simulator, {a.jobs} processes, '
+          f'{time.time() - t0:.0f} s wall, load average {os.getloadavg()[0]:.1f}')
+    print('| route | controller | success | collided | final error median m | '
           'time / (route / FAST) median | sim RTF median |')
     print('|---|---|---|---|---|---|---|')
     for (mp, name), rows in sorted(results.items()):
