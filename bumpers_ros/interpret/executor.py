@@ -12,7 +12,7 @@ default: drive off, ``plan_failed``). Progress is compared with the itinerary's 
 upper times (section 4.6).
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 from typing import Any, Callable, Dict, List, Optional, Protocol, Sequence, Tuple
 
@@ -26,6 +26,7 @@ from bumpers_ros.world.map import Map
 
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
 EXTENSION_STEP = 0.15       # m between the looks of a loop that runs on to its window's end
+FAR_WALL_CONFIRM = 0.1      # m driven between the two looks that must both see a far wall
 
 
 class RobotInterface(Protocol):
@@ -141,6 +142,7 @@ class Executor:
         self.anchored_segment = -1
         self.amounts: Dict[str, float] = {}
         self.placement_sd: Dict[str, float] = {}    # how well each amount is known (m)
+        self._certain_walls: Optional[WallSet] = None   # the walls of no uncertain group
         self.stack: List[_Frame] = [_Frame(program.body)]
         self.now: Optional[float] = None
         self.t0: Optional[float] = None
@@ -531,8 +533,43 @@ class Executor:
                 if self.map.uncertain and self._group_at(hit) is None and \
                         not self._on_landmark_wall(hit):
                     return
+                pos = self._position_at(r.stamp)
+                if self._slanted_side_wall(v, r.head, value):
+                    # a wall across the way comes nearer as fast as the robot drives; a side
+                    # wall met at a slant does not: a second look, further on, must agree
+                    first = w.detail.get('candidate')
+                    if first is None or pos - first[0] < FAR_WALL_CONFIRM:
+                        if first is None:
+                            w.detail['candidate'] = (pos, value)
+                        return
+                    moved = pos - first[0]
+                    if abs((first[1] - value) - moved) > 0.15 + 0.3 * moved:
+                        w.detail['candidate'] = (pos, value)
+                        return
                 w.seen = True
-                w.detail = {'position': self._position_at(r.stamp), 'range': value}
+                w.detail = {'position': pos, 'range': value}
+
+    def _slanted_side_wall(self, v, head: float, value: float) -> bool:
+        """Tell whether a side wall could give a reading ahead of ``value``.
+
+        That is a wall the map is sure of, other than the segment's landmark wall, read from
+        a heading a little off the belief's: the followed wall met at a slant when the
+        heading has drifted.
+        """
+        if self._certain_walls is None:
+            sure = [w for w in self.map.walls       # not wholly inside an uncertain group
+                    if not any(all(g.contains(p) for p in w.points) for g in self.map.uncertain)]
+            self._certain_walls = WallSet(replace(self.map, walls=tuple(sure)))
+        seg = self.segments[self.segment] if self.segments else {}
+        landmark = ((seg.get('landmark') or {}).get('wall') or {}).get('id')
+        walls, lim = self._certain_walls, self.lim
+        for d in np.radians([-8.0, -4.0, 0.0, 4.0, 8.0]):
+            direction = v[2] + head + d
+            r = walls.fan(v[0], v[1], direction, lim.half_angle, lim.d_max, lim.rays)
+            if abs(r - value) < 0.2 and walls.hit_wall(v[0], v[1], direction, lim.half_angle,
+                                                       lim.d_max, lim.rays) != landmark:
+                return True
+        return False
 
     def _on_landmark_wall(self, hit: Tuple[float, float], tol: float = 1.0) -> bool:
         """Tell whether ``hit`` lies on the segment's landmark wall (a far wall the map knows)."""
@@ -661,8 +698,13 @@ class Executor:
         dx, dy = delta * c, delta * sn
         sx, sy = group.shift
         n2 = sx * sx + sy * sy
-        a = (dx * sx + dy * sy) / n2 if n2 else 0.0
-        self.amounts[group.name] = self.amounts.get(group.name, 0.0) + a
+        if n2 < 1e-12 or abs(c * sx + sn * sy) < 0.5 * math.sqrt(n2):
+            return      # a beam across the group's shift says nothing of where it lies
+        a = (dx * sx + dy * sy) / n2
+        lo, hi = group.range
+        old = self.amounts.get(group.name, 0.0)
+        a = min(max(old + a, lo), hi) - old         # the map bounds where the group may lie
+        self.amounts[group.name] = old + a
         self.placement_sd[group.name] = min(self.placement_sd.get(group.name, 0.5), 0.15)
         self.walls = WallSet(self.map, self.amounts)
         self.offset = self.offset + np.array([a * sx, a * sy])
