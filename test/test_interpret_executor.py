@@ -191,3 +191,36 @@ def test_spent_iterations_look_on_to_the_end_of_the_window():
     out = _run(ex, robot, lambda x: 1.0 if x > 6.2 else math.inf)
     assert out.reason == 'seen', out
     assert 5.0 < ex.events[0]['position'] < 5.6
+
+
+LONG = parse_map({'name': 'long', 'robot_start': [2.0, 2.0, 0.0],
+                  'walls': [{'id': 'south', 'points': [[1, 1], [19, 1]]},
+                            {'id': 'north', 'points': [[1, 5], [19, 5]]},
+                            {'id': 'far', 'points': [[19, 1], [19, 5]]}],
+                  'uncertain': [{'name': 'length', 'area': [[17, 0.5], [20.5, 0.5],
+                                                            [20.5, 5.5], [17, 5.5]],
+                                 'shift': [1.0, 0.0], 'range': [-2.5, 2.5]}]})
+
+
+def test_a_side_wall_met_at_a_slant_is_not_taken_for_the_far_wall():
+    # hall_132's case: 0.6 m off the followed wall, a heading drifted a few degrees toward
+    # it gives an echo of it at 2.5 m that looks like the far wall; a wall across the way
+    # comes nearer as the robot drives, the side wall does not
+    until = {'event': 'far_wall', 'distance': 2.59, 'window': [8.0, 18.0]}
+    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 400), [],
+                every=0.1)
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}), loop,
+                         Instruction('fail', {'reason': 'seen'})],
+                   dict(ROUTE, start_pose=(2.0, 1.6, 0.0)))
+    for far_at, side in ((16.0, True), (16.0, False)):
+        robot = FakeRobot()
+        ex = Executor(prog, LONG, robot)
+        # the side wall reads 2.5 m from x = 12 on; the far wall (moved to 16) 2.5 m before it
+        out = _run(ex, robot, lambda x: min(2.5 if side and x > 12.0 else math.inf,
+                                            far_at - x if far_at - x < 2.59 else math.inf),
+                   seconds=200.0)
+        assert out.reason == 'seen', out
+        seen_at = 1.0 + ex.events[0]['position']        # the route starts at x = 1
+        # where the far wall came into range, or one confirming look (0.25 m) later
+        assert far_at - 2.59 - 0.1 < seen_at < far_at - 2.59 + 0.5, (side, seen_at)

@@ -26,7 +26,7 @@ from bumpers_ros.world.map import Map
 
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
 EXTENSION_STEP = 0.15       # m between the looks of a loop that runs on to its window's end
-FAR_WALL_CONFIRM = 0.1      # m driven between the two looks that must both see a far wall
+FAR_WALL_CONFIRM = 0.25     # m driven between the two looks that must both see a far wall
 
 
 class RobotInterface(Protocol):
@@ -543,7 +543,7 @@ class Executor:
                             w.detail['candidate'] = (pos, value)
                         return
                     moved = pos - first[0]
-                    if abs((first[1] - value) - moved) > 0.15 + 0.3 * moved:
+                    if abs((first[1] - value) - moved) > 0.05 + 0.3 * moved:
                         w.detail['candidate'] = (pos, value)
                         return
                 w.seen = True
