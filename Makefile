@@ -43,7 +43,7 @@ build: $(BUILT)
 DEMO_OUT ?= results/demo
 demo: $(BUILT)
 	$(ROSENV) install/lib/bumpers_ros/navigate --to lab --map second_left.yaml --launch \
-	  --real-time-factor 20 --out $(DEMO_OUT) $(ARGS)
+	  --real-time-factor 10 --out $(DEMO_OUT) $(ARGS)
 
 # The whole test suite (unit, node-level over DDS, closed-loop).
 test: $(BUILT)
