@@ -71,6 +71,7 @@ class Belief:
     rejected: int = 0
     gated: int = 0                   # readings in a row outside the gate
     relocated: int = 0               # times the belief was widened after losing track
+    _nudge: Dict[tuple, tuple] = field(default_factory=dict, repr=False)
 
     @classmethod
     def at(cls, settings: BeliefSettings, x: float, y: float, yaw: float,
@@ -199,8 +200,7 @@ class Belief:
         R = (max(s.sonar_abs, s.sonar_rel * reading) ** 2 + s.sonar_model ** 2)
         for name, sd in (placement or {}).items():
             if sd > 0 and name in walls.amounts:
-                moved = WallSet(walls.map, {**walls.amounts, name: walls.amounts[name] + 0.05})
-                h = self.predict_reading(moved, past, head)
+                h = self.predict_reading(self._nudged(walls, name), past, head)
                 if math.isfinite(h):
                     R += (sd * (h - predicted) / 0.05) ** 2
         S = float(H @ self.P @ H + R)
@@ -242,6 +242,16 @@ class Belief:
         self.history = [(t, v + shift) for t, v in self.history[-50:]]
         self.corrections += 1
         return Correction(stamp, True, reading, predicted)
+
+    def _nudged(self, walls: WallSet, name: str) -> WallSet:
+        """Return ``walls`` with group ``name`` moved 5 cm further (kept while amounts hold)."""
+        key = (id(walls), name)
+        if key not in self._nudge:
+            if len(self._nudge) > 8:
+                self._nudge.clear()
+            self._nudge[key] = (walls, WallSet(walls.map, {**walls.amounts,
+                                                           name: walls.amounts[name] + 0.05}))
+        return self._nudge[key][1]
 
     def shift(self, dx: float, dy: float) -> None:
         """Move the belief (a landmark placed it), keeping its uncertainty."""
