@@ -222,17 +222,20 @@ class Executor:
             return 0.0
         if v <= 0.0:
             return 0.0
-        decel = self.lim.surfaces.get(self.map.surface_at(self.belief.x, self.belief.y),
-                                      self.lim.coast_deceleration)
+        decel = self._floor_deceleration()
         t = min(dt, v / max(decel, 1e-3))
         self.wheel_speed = max(v - decel * t, 0.0)
         return v * t - 0.5 * decel * t * t
 
+    def _floor_deceleration(self) -> float:
+        """Return the coasting deceleration of the floor the belief is on (m/s^2)."""
+        return self.lim.surfaces.get(self.map.surface_at(self.belief.x, self.belief.y),
+                                     self.lim.coast_deceleration)
+
     def _drive(self, on: bool) -> None:
         """Switch the drive on at the set speed or off (the coast starts: see _coast)."""
         if not on and self.drive_on:
-            decel = self.lim.surfaces.get(self.map.surface_at(self.belief.x, self.belief.y),
-                                          self.lim.coast_deceleration)
+            decel = self._floor_deceleration()
             self.coast_length = self.wheel_speed ** 2 / (2.0 * max(decel, 1e-3))
         self.drive_on = bool(on)
         self.robot.command(drive=self.speed if self.drive_on else 0.0)
