@@ -40,6 +40,23 @@ def run_itinerary(m, route, doc, seed: int, amounts=None, world=None, timeout: f
         return run_simulation(sim, ex, timeout=timeout), ex, sim.world
 
 
+def assert_arrived(run, world, goal: str, within: float = 0.5) -> None:
+    """Check a run ended ``arrived``, untouched, within ``within`` m of the true ``goal``."""
+    g = world.places[goal]
+    x, y, _ = run.final_truth
+    assert run.outcome.outcome == 'arrived', run.outcome
+    assert run.collisions == 0
+    assert math.hypot(x - g.x, y - g.y) <= within, (run.final_truth, g)
+
+
+def assert_turned_where_the_corridor_is(ex, group: str, amount=None, tol: float = 0.6) -> None:
+    """Check the awaited opening was seen in ``group``, placed within ``tol`` of ``amount``."""
+    ev = [e for e in ex.events if e['kind'] == 'opening']
+    assert ev and ev[0]['group'] == group, ex.events
+    if amount is not None:
+        assert abs(ex.amounts[group] - amount) <= tol, (ex.amounts, amount)
+
+
 def plan_route(map_file: str, goal: str, start=None, goal_id: str = 'test-goal'):
     """Plan a real route with the route planner's Python API; returns (map, payload)."""
     m = load_map(map_file)

@@ -5,9 +5,9 @@ the executor; the simulator's truth is only read here, to check where the robot 
 """
 
 from dataclasses import replace
-import math
 
-from interpret_fixtures import itinerary, plan_route, run_itinerary
+from interpret_fixtures import (assert_arrived, assert_turned_where_the_corridor_is, itinerary,
+                                plan_route, run_itinerary)
 import pytest
 
 
@@ -24,16 +24,9 @@ def drive(map_file, goal, seed, amounts=None, world=None):
 def test_second_left_turns_into_the_second_corridor_and_stops_at_the_lab(seed, amount):
     run, ex, world = drive('maps/second_left.yaml', 'lab', seed,
                            {'second_corridor': amount} if amount is not None else None)
-    lab = world.places['lab']
-    x, y, _ = run.final_truth
-    assert run.outcome.outcome == 'arrived', run.outcome
-    assert run.collisions == 0
-    assert math.hypot(x - lab.x, y - lab.y) <= 0.5, (run.final_truth, lab)
+    assert_arrived(run, world, 'lab')
     # it turned where the corridor really is: the opening was seen and the route moved
-    ev = [e for e in ex.events if e['kind'] == 'opening']
-    assert ev and ev[0]['group'] == 'second_corridor'
-    if amount is not None:
-        assert ex.amounts['second_corridor'] == pytest.approx(amount, abs=0.6)
+    assert_turned_where_the_corridor_is(ex, 'second_corridor', amount)
 
 
 def test_hall_132_stops_before_the_far_wall_at_the_stopping_distance():

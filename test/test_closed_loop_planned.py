@@ -7,9 +7,9 @@ the instantiated problems (docs/instantiator.md, docs/interpreter.md).
 """
 
 from dataclasses import replace
-import math
 
-from interpret_fixtures import planned, run_itinerary
+from interpret_fixtures import (assert_arrived, assert_turned_where_the_corridor_is, planned,
+                                run_itinerary)
 import pytest
 
 from bumpers_ros.world.map import load_map
@@ -27,16 +27,9 @@ def drive(map_file, goal, seed, amounts=None, world=None):
 def test_second_left_reaches_the_lab_with_the_schedulers_itinerary(seed, amount):
     run, ex, world = drive('maps/second_left.yaml', 'lab', seed,
                            {'second_corridor': amount} if amount is not None else None)
-    lab = world.places['lab']
-    x, y, _ = run.final_truth
-    assert run.outcome.outcome == 'arrived', run.outcome
-    assert run.collisions == 0
-    assert math.hypot(x - lab.x, y - lab.y) <= 0.5, (run.final_truth, lab)
+    assert_arrived(run, world, 'lab')
     # the looks to the left counted both openings and the second moved the route
-    ev = [e for e in ex.events if e['kind'] == 'opening']
-    assert ev and ev[0]['group'] == 'second_corridor'
-    if amount is not None:
-        assert ex.amounts['second_corridor'] == pytest.approx(amount, abs=0.6)
+    assert_turned_where_the_corridor_is(ex, 'second_corridor', amount)
 
 
 def test_hall_132_stops_before_the_far_wall_with_the_schedulers_itinerary():
@@ -74,14 +67,8 @@ def test_the_hallway_maps_are_driven_to_their_goals(map_name, goal, seed):
     # an L-turn ended by a corner and a far wall; a right turn into the third of three
     # corridors, the third at an uncertain place (docs/maps.md)
     run, ex, world = drive(f'maps/{map_name}.yaml', goal, seed)
-    g = world.places[goal]
-    x, y, _ = run.final_truth
-    assert run.outcome.outcome == 'arrived', run.outcome
-    assert run.collisions == 0
-    assert math.hypot(x - g.x, y - g.y) <= 0.5, (run.final_truth, g)
+    assert_arrived(run, world, goal)
     if map_name == 'three_branches_right':
         # the third opening on the right ended the hallway loop and placed the corridor
-        ev = [e for e in ex.events if e['kind'] == 'opening']
-        assert ev and ev[0]['group'] == 'third_branch'
-        assert ex.amounts['third_branch'] == pytest.approx(
-            world.amounts['third_branch'], abs=0.7)
+        assert_turned_where_the_corridor_is(ex, 'third_branch', world.amounts['third_branch'],
+                                            tol=0.7)
