@@ -32,6 +32,13 @@ def _results(msgs, goal_id):
     return [r for r in out if r.get('goal_id') == goal_id]
 
 
+def _send(ros, route_pub, sched_pub, route, sched, settle=0.3):
+    """Publish a goal's route, then (once it has settled) its schedule."""
+    route_pub.publish(String(data=json.dumps(route)))
+    ros.spin_for(settle)
+    sched_pub.publish(String(data=json.dumps(sched)))
+
+
 def _start(nodes, amount):
     sim = nodes.start('simulator', map='second_left.yaml', seed=3, real_time_factor=RTF,
                       uncertain_amounts=f'second_corridor={amount}')
@@ -51,9 +58,7 @@ def test_closed_loop_over_topics_reaches_the_lab(nodes, ros, amount):
     assert ros.wait_for(lambda: truth and sched_pub.get_subscription_count(), 20), \
         nodes.output(interp)
     m, route, sched = _docs('g-topics')
-    route_pub.publish(String(data=json.dumps(route)))
-    ros.spin_for(0.5)
-    sched_pub.publish(String(data=json.dumps(sched)))
+    _send(ros, route_pub, sched_pub, route, sched, settle=0.5)
     assert ros.wait_for(lambda: _results(results, 'g-topics'), 240), nodes.output(interp)
     res = _results(results, 'g-topics')[-1]
     ros.spin_for(1.0)
@@ -90,9 +95,7 @@ def test_cancel_stops_the_robot_and_bad_payloads_are_survived(nodes, ros):
     assert bad['outcome'] == 'plan_failed' and 'unknown op' in bad['reason']
     assert any(json.loads(e.data)['kind'] == 'malformed_message' for e in events)
     m, route, sched = _docs('g-cancel')
-    route_pub.publish(String(data=json.dumps(route)))
-    ros.spin_for(0.3)
-    sched_pub.publish(String(data=json.dumps(sched)))
+    _send(ros, route_pub, sched_pub, route, sched)
     moved = lambda: truth and truth[-1].pose.pose.position.x > 5.0  # noqa: E731
     assert ros.wait_for(moved, 60), nodes.output(interp)
     # a second goal while one runs is refused with the reason
@@ -139,9 +142,7 @@ def test_a_simulator_restart_ends_the_running_goal_with_the_robot_stopped(nodes,
     sched_pub = ros.publisher(String, '/bumpers/schedule', latched=True)
     assert ros.wait_for(lambda: truth and sched_pub.get_subscription_count(), 20)
     m, route, sched = _docs('g-restart')
-    route_pub.publish(String(data=json.dumps(route)))
-    ros.spin_for(0.3)
-    sched_pub.publish(String(data=json.dumps(sched)))
+    _send(ros, route_pub, sched_pub, route, sched)
     assert ros.wait_for(lambda: truth and truth[-1].pose.pose.position.x > 4.0, 60)
     # the simulator dies and a new run starts: /clock and the counters begin again at 0
     stop(sim)
@@ -165,9 +166,7 @@ def test_a_restarted_interpreter_does_not_drive_a_stale_latched_schedule(nodes, 
     sched_pub = ros.publisher(String, '/bumpers/schedule', latched=True)
     assert ros.wait_for(lambda: sched_pub.get_subscription_count(), 20)
     m, route, sched = _docs('g-stale')
-    route_pub.publish(String(data=json.dumps(route)))
-    ros.spin_for(0.3)
-    sched_pub.publish(String(data=json.dumps(sched)))
+    _send(ros, route_pub, sched_pub, route, sched)
     assert ros.wait_for(lambda: any(json.loads(e.data)['kind'] == 'program_started'
                                     for e in events), 20)
     stop(interp)                      # the interpreter dies while its goal runs
