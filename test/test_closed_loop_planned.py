@@ -72,3 +72,16 @@ def test_the_hallway_maps_are_driven_to_their_goals(map_name, goal, seed):
         # the third opening on the right ended the hallway loop and placed the corridor
         assert_turned_where_the_corridor_is(ex, 'third_branch', world.amounts['third_branch'],
                                             tol=0.7)
+
+
+@pytest.mark.parametrize('goal, seed', [('room_101', 0), ('room_202', 1), ('room_404', 0)])
+def test_office_lobby_to_a_room_arrives_through_its_door(goal, seed):
+    # the lobby's 3F crossing onto the west corridor, the corridor turns, the door (a 1 m
+    # gap) on the room's side; the map has no uncertain part, so the true world is the map
+    m, route, doc = planned('maps/office.yaml', goal, 'lobby')
+    run, ex, world = run_itinerary(m, route, doc, seed, timeout=1200, start='lobby')
+    assert_arrived(run, world, goal)
+    # the last wall stretch turned into the door where the map has it: the robot was in
+    # its gap (or saw it) before the window of the door look ended
+    assert any(e['kind'] == 'opening' for e in ex.events), ex.events
+    assert not any(e['kind'] == 'contingency' for e in ex.events), ex.events

@@ -224,3 +224,43 @@ def test_a_side_wall_met_at_a_slant_is_not_taken_for_the_far_wall():
         seen_at = 1.0 + ex.events[0]['position']        # the route starts at x = 1
         # where the far wall came into range, or one confirming look (0.25 m) later
         assert far_at - 2.59 - 0.1 < seen_at < far_at - 2.59 + 0.5, (side, seen_at)
+
+
+def test_a_scan_starts_from_the_end_the_head_is_at():
+    # after a look abeam the next scan starts there: its first look is the side wall's
+    scan = Instruction('scan', {'from': -math.radians(18), 'to': -math.pi / 2,
+                                'step': math.radians(10)})
+    prog = Program('g', [Instruction('set_head', {'angle': -math.pi / 2}), scan], ROUTE)
+    robot = FakeRobot()
+    ex = Executor(prog, HALL, robot)
+    _run(ex, robot, lambda x: 1.0, seconds=30.0)
+    heads = [round(math.degrees(h)) for _, _, h in robot.commands if h is not None]
+    assert heads == [-90, -88, -78, -68, -58, -48, -38, -28, -18], heads   # the same 8 looks
+
+
+GAP = parse_map({'name': 'gap', 'robot_start': [1.0, 1.0, 0.0],
+                 'walls': [{'id': 'south', 'points': [[0, 0], [40, 0]]},
+                           {'id': 'north_a', 'points': [[0, 3], [8, 3]]},
+                           {'id': 'north_b', 'points': [[10, 3], [40, 3]]}]})
+
+
+def test_an_opening_the_map_is_sure_of_moves_the_belief_not_the_route():
+    # the map has the gap at x = 8..10 and no uncertain part: an edge seen 0.6 m earlier by
+    # the counters moves the belief on 0.6 m more, and the route stays where the map has it
+    until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [5.0, 9.0],
+             'wall_distance': 2.0, 'depth': 0.5}
+    shifts = []
+    for edge in (8.0, 7.4):
+        robot, said = FakeRobot(), []
+        prog = _program(until)
+        prog.body.append(Instruction('fail', {'reason': 'stop here'}))
+        ex = Executor(prog, GAP, robot, log=said.append)
+        out = _run(ex, robot, lambda x: math.inf if edge < x < edge + 2.0 else 2.0)
+        assert out.reason == 'stop here', out
+        ev = [e for e in ex.events if e['kind'] == 'opening'][0]
+        assert ev['group'] is None and ev['moved'] == [0.0, 0.0]
+        assert ex.anchored_segment == -1 and not np.any(ex.offset)
+        moved = [m for m in said if 'belief moved' in m]
+        assert len(moved) == 1, said
+        shifts.append(float(moved[0].split('(')[1].split(',')[0]))
+    assert 0.45 < shifts[1] - shifts[0] < 0.75, shifts      # the looks are 0.1 m apart

@@ -170,6 +170,9 @@ class Executor:
         self._goal_closest = math.inf
         self.correct_in_3f = False
         self.turn_radius = 0.6         # m, fillet between two wall-following courses
+        self._near_cache: Dict[int, set] = {}
+        self._rounded: set = set()     # segments whose course is rounded onto the next one
+        self.door_radius = 0.45        # m, the turn into a door (a 1 m gap leaves 0.27 m)
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
         self.path_scale = 1.0
         self.autocorrect = 0.1        # m between servo corrections while an op blocks
@@ -258,9 +261,7 @@ class Executor:
                                    placement=self.placement_sd)
             else:
                 # only from the stretch's own wall and the walls followed just before and after
-                near = {_wall_id(self.segments[j])
-                        for j in (self.segment - 1, self.segment, self.segment + 1)
-                        if 0 <= j < len(self.segments)} - {None}
+                near = self._near_walls(self.segment)
                 if near:
                     self.belief.update(self.walls, value, r.head, r.stamp, only=near,
                                        placement=self.placement_sd)
@@ -492,7 +493,23 @@ class Executor:
             w.seen = self.position >= float(w.until.get('at', 0.0))
         elif ev == 'goal':
             w.seen = self._at_goal(float(w.until.get('distance', 0.0)))
+        elif ev == 'opening' and self._through_door():
+            # steered into the map's door before a look abeam could see it: being in its
+            # gap untouched is the door found
+            w.seen = True
+            w.detail.update({'through_door': True, 'position': self.position})
+            self.log(f'through the door at {self.position:.2f} m: taken as seen')
         return w.seen
+
+    def _through_door(self) -> bool:
+        """Tell whether the belief is in the gap of the door the current course turns into."""
+        door = self._door_line(self.segment)
+        if door is None or self.segment not in self._rounded:
+            return False
+        d0, d1 = np.asarray(door[0], float), np.asarray(door[-1], float)
+        n = (d1 - d0) / max(float(np.hypot(*(d1 - d0))), 1e-9)
+        centre = d0 + 1.0 * n
+        return float(np.dot(np.array([self.belief.x, self.belief.y]) - centre, n)) > 0.05
 
     def _watch_reading(self, f: _Frame, value: float, r: Reading) -> None:
         w, u = f.watch, f.watch.until
@@ -624,7 +641,7 @@ class Executor:
         if ev in ('opening', 'far_wall'):
             self.landmark_encoder = self.encoder or 0.0
         self.events.append({'kind': ev, **w.detail, 'position_now': self.position})
-        if ev == 'opening':
+        if ev == 'opening' and not w.detail.get('through_door'):
             self._anchor_opening(w)
         elif ev == 'far_wall' and 'range' in w.detail:
             self._anchor_wall(float(w.detail['range']))
@@ -654,6 +671,20 @@ class Executor:
                                                  y0 + 2.0 * math.sin(hd + head))):
                 group = g
                 break
+        if group is None:
+            # no part of the map may lie elsewhere: the opening is where the map has it, and
+            # the belief is what is off along the way (a guessed edge says too little)
+            if w.detail.get('bracketed') and \
+                    abs(wrap(self.belief.yaw - hd)) < math.radians(15):
+                self.belief.shift(-dx, -dy)
+                self._update_position()
+                self.log(f'opening {side} seen {delta:+.2f} m from the plan: belief moved '
+                         f'({-dx:+.2f}, {-dy:+.2f}) m')
+            else:
+                self.log(f'opening {side} seen {delta:+.2f} m from the plan at a guessed edge: '
+                         'nothing moved')
+            self.events[-1].update({'moved': [0.0, 0.0], 'group': None})
+            return
         self.offset = self.offset + np.array([dx, dy])
         self.anchored_segment = self.segment
         if group is not None:
@@ -826,6 +857,11 @@ class Executor:
             step = abs(float(a.get('step', math.radians(30)))) or math.radians(30)
             n = max(int(math.floor(abs(hi - lo) / step + 1e-9)) + 1, 1)
             angles = [lo + math.copysign(step, hi - lo) * k for k in range(n)]
+            head = self.head_target if self.head_target is not None else 0.0
+            if abs(wrap(angles[-1] - head)) < abs(wrap(angles[0] - head)):
+                # the same looks from the end the head is at: no swing back before the first
+                # (after a drive the first look is abeam, where the side wall echoes)
+                angles.reverse()
             self.block = {'kind': 'scan', 'angles': angles, 'k': 0, 'phase': 0,
                           'since': self.now, 'readings': []}
         elif op == 'fail':
@@ -998,7 +1034,8 @@ class Executor:
         fast = self.lim.speeds[-1]
         if lookahead:
             ld = float(lookahead)
-        elif seg.get('feedback') == 'follow_wall':
+        elif seg.get('feedback') == 'follow_wall' and not (
+                self.segment in self._rounded and self.path.length - self.path_s < 2.5):
             ld = 0.6 + 1.4 * self.speed / fast
         else:
             ld = 0.5
@@ -1041,8 +1078,12 @@ class Executor:
         # positions are the route's: a course shorter or longer than the route's stretch
         # (a fillet instead of the planner's corners) is scaled to the segment's length
         length = float(seg.get('length', plain.length) or plain.length)
-        self.path_scale = float(np.clip(length / plain.length, 0.5, 2.0)) \
-            if plain.length > 0.05 else 1.0
+        along = plain.length
+        x = seg.get('exit') or {}
+        if 'x' in x and k in self._rounded:
+            # rounded onto the next course: the stretch ends abeam of the route's exit
+            along = plain.project(float(x['x']), float(x['y']))[0]
+        self.path_scale = float(np.clip(length / along, 0.5, 2.0)) if along > 0.05 else 1.0
         s, _ = self.path.project(self.belief.x, self.belief.y)
         self.path_s = s
         self.position = self.path.start + s * self.path_scale
@@ -1070,19 +1111,90 @@ class Executor:
             pts = [(p[0] + self.offset[0], p[1] + self.offset[1]) for p in pts]
         return pts
 
+    def _door_line(self, j: int) -> Optional[List[Tuple[float, float]]]:
+        """Return the line square through the door segment ``j`` ends at, if the goal is behind.
+
+        Only for a door of the map's (its gap in the landmark) just before the last stretch,
+        from 1 m before the gap to 0.6 m into the room.
+        """
+        if not 0 <= j < len(self.segments) - 1 or \
+                j + 1 != len(self.segments) - 1:
+            return None
+        lm = self.segments[j].get('landmark') or {}
+        gap = (lm.get('door') or {}).get('geometry') if lm.get('kind') == 'door' else None
+        if not gap or len(gap) != 2:
+            return None
+        a, b = np.asarray(gap[0], float), np.asarray(gap[1], float)
+        t = b - a
+        if float(np.hypot(*t)) < 1e-6:
+            return None
+        t = t / float(np.hypot(*t))
+        n = np.array([-t[1], t[0]])
+        centre = 0.5 * (a + b)
+        if float(np.dot(np.subtract(self.goal_point(), centre), n)) < 0:
+            n = -n
+        if j + 1 > self.anchored_segment >= 0:
+            centre = centre + self.offset
+        return [tuple(centre - 1.0 * n), tuple(centre + 0.6 * n)]
+
+    def _near_walls(self, k: int) -> set:
+        """Return the walls a 3F stretch's readings may correct from (the followed ones).
+
+        The stretch's own wall and those followed just before and after it; of a narrow 1F
+        corridor, both of its walls (the sonar cannot tell them apart, 2.3).
+        """
+        if k not in self._near_cache:
+            near = set()
+            for j in (k - 1, k, k + 1):
+                if not 0 <= j < len(self.segments):
+                    continue
+                seg = self.segments[j]
+                near.add(_wall_id(seg))
+                pts = _wall_path(seg)
+                if pts and seg.get('type') == '1F':
+                    (x0, y0), (x1, y1) = pts
+                    hd = math.atan2(y1 - y0, x1 - x0)
+                    side = 1.0 if seg.get('side', 'right') == 'right' else -1.0
+                    near.add(WallSet(self.map).hit_wall(
+                        0.5 * (x0 + x1), 0.5 * (y0 + y1), hd + side * math.pi / 2,
+                        math.radians(2.0), 2 * self.lim.d_max, 3))
+            self._near_cache[k] = near - {None}
+        return self._near_cache[k]
+
     def _course(self, k: int) -> List[Tuple[float, float]]:
         """Return the path to steer along in segment ``k`` (2.6.1's activities).
 
         A wall-following segment: its wall offset by the distance held. A landmark segment
         between two of them: the fillet joining their courses (a straight join when they are
         parallel), so the turn is made where the landmark was seen. Otherwise the route's
-        path. Parts past the last landmark seen are moved with it.
+        path, its end rounded onto the next wall's course. Into the door the goal lies
+        behind: the wall's course rounded onto the line square through the door. Parts past
+        the last landmark seen are moved with it.
         """
         seg = self.segments[k]
         own = self._line(k)
+        door = self._door_line(k)
+        if own and door:
+            # a wall followed to the door the goal lies behind: turn into it where the map
+            # has it, before the look abeam can see it (the robot cannot back up)
+            fillet = _fillet(own, door, self.door_radius)
+            if fillet and len(fillet) > 2:
+                self._rounded.add(k)
+                return [own[0]] + fillet + [door[-1]]
         if own:
             return own
         prev, nxt = self._line(k - 1), self._line(k + 1)
+        door = self._door_line(k - 1)
+        if prev and door:
+            fillet = _fillet(prev, door, self.door_radius)
+            if fillet and len(fillet) > 2:
+                # through the door square to its wall, then the route's path in the room
+                d0, d1 = np.asarray(door[0], float), np.asarray(door[-1], float)
+                n = (d1 - d0) / max(float(np.hypot(*(d1 - d0))), 1e-9)
+                inside = [tuple(p) for p in (seg.get('path') or [])
+                          if float(np.dot(np.subtract(p, d1), n)) > 0.05]
+                self._rounded.add(k)
+                return fillet + [tuple(d1)] + inside
         if prev and nxt:
             fillet = _fillet(prev, nxt, self.turn_radius)
             if fillet:
@@ -1093,6 +1205,18 @@ class Executor:
             pts = [(e.get('x', 0.0), e.get('y', 0.0)), (x.get('x', 0.0), x.get('y', 0.0))]
         if k > self.anchored_segment >= 0:
             pts = [(p[0] + self.offset[0], p[1] + self.offset[1]) for p in pts]
+        if nxt:
+            # the route's path, its last leg rounded onto the next course: the robot comes
+            # out of the stretch along the wall it is to follow, not across it
+            j = len(pts) - 2                # the last leg, not a sliver at its end
+            while j > 0 and math.dist(pts[j], pts[-1]) < 0.3:
+                j -= 1
+            fillet = _fillet([pts[j], pts[-1]], nxt, self.turn_radius)
+            if fillet and len(fillet) > 2:      # a corner, not a straight join
+                self._rounded.add(k)
+                a, u = np.asarray(pts[j], float), np.subtract(pts[-1], pts[j])
+                ahead = [q for q in fillet if float(np.dot(np.subtract(q, a), u)) > 0.05]
+                pts = pts[:j + 1] + ahead
         return pts
 
     def _update_position(self) -> None:
