@@ -503,12 +503,10 @@ class Executor:
 
     def _through_door(self) -> bool:
         """Tell whether the belief is in the gap of the door the current course turns into."""
-        door = self._door_line(self.segment)
+        door = self._door(self.segment)
         if door is None or self.segment not in self._rounded:
             return False
-        d0, d1 = np.asarray(door[0], float), np.asarray(door[-1], float)
-        n = (d1 - d0) / max(float(np.hypot(*(d1 - d0))), 1e-9)
-        centre = d0 + 1.0 * n
+        centre, n = door
         return float(np.dot(np.array([self.belief.x, self.belief.y]) - centre, n)) > 0.05
 
     def _watch_reading(self, f: _Frame, value: float, r: Reading) -> None:
@@ -1111,30 +1109,36 @@ class Executor:
             pts = [(p[0] + self.offset[0], p[1] + self.offset[1]) for p in pts]
         return pts
 
-    def _door_line(self, j: int) -> Optional[List[Tuple[float, float]]]:
-        """Return the line square through the door segment ``j`` ends at, if the goal is behind.
+    def _door(self, j: int) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+        """Return (centre, normal into the room) of the door segment ``j`` ends at, if any.
 
         Only for a door of the map's (its gap in the landmark) just before the last stretch,
-        from 1 m before the gap to 0.6 m into the room.
+        the goal's: the normal points to the goal's side of the gap.
         """
-        if not 0 <= j < len(self.segments) - 1 or \
-                j + 1 != len(self.segments) - 1:
+        if j != len(self.segments) - 2 or j < 0:
             return None
         lm = self.segments[j].get('landmark') or {}
         gap = (lm.get('door') or {}).get('geometry') if lm.get('kind') == 'door' else None
         if not gap or len(gap) != 2:
             return None
         a, b = np.asarray(gap[0], float), np.asarray(gap[1], float)
-        t = b - a
-        if float(np.hypot(*t)) < 1e-6:
+        width = float(np.hypot(*(b - a)))
+        if width < 1e-6:
             return None
-        t = t / float(np.hypot(*t))
-        n = np.array([-t[1], t[0]])
+        n = np.array([a[1] - b[1], b[0] - a[0]]) / width
         centre = 0.5 * (a + b)
         if float(np.dot(np.subtract(self.goal_point(), centre), n)) < 0:
             n = -n
         if j + 1 > self.anchored_segment >= 0:
             centre = centre + self.offset
+        return centre, n
+
+    def _door_line(self, j: int) -> Optional[List[Tuple[float, float]]]:
+        """Return the line square through that door: 1 m before its gap to 0.6 m into the room."""
+        door = self._door(j)
+        if door is None:
+            return None
+        centre, n = door
         return [tuple(centre - 1.0 * n), tuple(centre + 0.6 * n)]
 
     def _near_walls(self, k: int) -> set:
@@ -1184,17 +1188,16 @@ class Executor:
         if own:
             return own
         prev, nxt = self._line(k - 1), self._line(k + 1)
-        door = self._door_line(k - 1)
+        door = self._door(k - 1)
         if prev and door:
-            fillet = _fillet(prev, door, self.door_radius)
+            line = self._door_line(k - 1)
+            fillet = _fillet(prev, line, self.door_radius)
             if fillet and len(fillet) > 2:
                 # through the door square to its wall, then the route's path in the room
-                d0, d1 = np.asarray(door[0], float), np.asarray(door[-1], float)
-                n = (d1 - d0) / max(float(np.hypot(*(d1 - d0))), 1e-9)
                 inside = [tuple(p) for p in (seg.get('path') or [])
-                          if float(np.dot(np.subtract(p, d1), n)) > 0.05]
+                          if float(np.dot(np.subtract(p, line[-1]), door[1])) > 0.05]
                 self._rounded.add(k)
-                return fillet + [tuple(d1)] + inside
+                return fillet + [line[-1]] + inside
         if prev and nxt:
             fillet = _fillet(prev, nxt, self.turn_radius)
             if fillet:
