@@ -137,7 +137,8 @@ class Executor:
         self.belief = Belief.at(BeliefSettings(
             wheelbase=self.lim.wheelbase, half_angle=self.lim.half_angle, d_max=self.lim.d_max,
             rays=self.lim.rays, step=self.lim.steer_step), *start)
-        self.walls = WallSet(nominal)
+        self.nominal_walls = WallSet(nominal)   # the map as drawn (no group moved)
+        self.walls = self.nominal_walls
         self.offset = np.zeros(2)       # how far observed landmarks moved the route's rest
         self.anchored_segment = -1
         self.amounts: Dict[str, float] = {}
@@ -711,7 +712,7 @@ class Executor:
             return          # a wall the map is sure of: the belief is what is off
         # where the beam's line meets the group's walls as placed now (ahead or behind)
         best = None
-        nominal = WallSet(self.map)
+        nominal = self.nominal_walls
         for e in range(len(self.walls.a)):
             a0, b0 = self.walls.a[e], self.walls.b[e]
             if not (group.contains(nominal.a[e]) or group.contains(nominal.b[e])):
@@ -767,8 +768,8 @@ class Executor:
             x, y = x - off * math.sin(hd), y + off * math.cos(hd)
             r = self.walls.fan(x, y, hd + head, self.lim.half_angle, self.lim.d_max,
                                self.lim.rays) if not self.amounts else \
-                WallSet(self.map).fan(x, y, hd + head, self.lim.half_angle, self.lim.d_max,
-                                      self.lim.rays)
+                self.nominal_walls.fan(x, y, hd + head, self.lim.half_angle,
+                                       self.lim.d_max, self.lim.rays)
             is_open = r > min(limit, self.lim.d_max - 0.05)
             if is_open and start is None:
                 start = s
@@ -1094,11 +1095,8 @@ class Executor:
         pts = _wall_path(seg)
         if pts and seg.get('type') == '1F':
             # a narrow 1F corridor (two walls): keep to its middle, clear of both walls
-            (x0, y0), (x1, y1) = pts
-            hd = math.atan2(y1 - y0, x1 - x0)
-            side = 1.0 if seg.get('side', 'right') == 'right' else -1.0
-            mx, my = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-            walls = WallSet(self.map)
+            mx, my, hd, side = _across(pts, seg)
+            walls = self.nominal_walls
             toward = walls.width_across(mx, my, hd - side * math.pi / 2, 2 * self.lim.d_max)
             away = walls.width_across(mx, my, hd + side * math.pi / 2, 2 * self.lim.d_max)
             if math.isfinite(toward) and math.isfinite(away) and toward + away < 2.5:
@@ -1156,12 +1154,10 @@ class Executor:
                 near.add(_wall_id(seg))
                 pts = _wall_path(seg)
                 if pts and seg.get('type') == '1F':
-                    (x0, y0), (x1, y1) = pts
-                    hd = math.atan2(y1 - y0, x1 - x0)
-                    side = 1.0 if seg.get('side', 'right') == 'right' else -1.0
-                    near.add(WallSet(self.map).hit_wall(
-                        0.5 * (x0 + x1), 0.5 * (y0 + y1), hd + side * math.pi / 2,
-                        math.radians(2.0), 2 * self.lim.d_max, 3))
+                    mx, my, hd, side = _across(pts, seg)
+                    near.add(self.nominal_walls.hit_wall(mx, my, hd + side * math.pi / 2,
+                                                         math.radians(2.0), 2 * self.lim.d_max,
+                                                         3))
             self._near_cache[k] = near - {None}
         return self._near_cache[k]
 
@@ -1320,6 +1316,14 @@ def _wall_path(seg: Dict[str, Any]) -> Optional[List[Tuple[float, float]]]:
     if t1 - t0 < 0.1:
         return None
     return [tuple(base + u * t0), tuple(base + u * t1)]
+
+
+def _across(pts: List[Tuple[float, float]], seg: Dict[str, Any]
+            ) -> Tuple[float, float, float, float]:
+    """Return a wall course's middle, heading and side sign (+1: the wall on the right)."""
+    (x0, y0), (x1, y1) = pts
+    side = 1.0 if seg.get('side', 'right') == 'right' else -1.0
+    return 0.5 * (x0 + x1), 0.5 * (y0 + y1), math.atan2(y1 - y0, x1 - x0), side
 
 
 def _fillet(a: List[Tuple[float, float]], b: List[Tuple[float, float]],
