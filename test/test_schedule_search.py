@@ -336,3 +336,66 @@ def test_daughters_chain_from_the_parent_equals_the_chain_of_each_daughter():
         prefix = min((c.child for c in cands), key=lambda p: (searcher.chain_lateness(p),
                                                               p.now))
     assert checked > 0                     # some daughters broke the chain
+
+
+def test_walk_ett_shortens_tours_where_deadlines_bind_and_keeps_n_expansions():
+    """Issue 12: the ETT as a completion that keeps the deadline chain (``ett_walk``).
+
+    On the 'remaining' family (binding deadlines) at N = 50 the search alone then follows the
+    best completion at every step: N prefixes, about a fifth shorter than with the sampled
+    step (``ett_walk=False``, the previous search, which stays reachable).
+    """
+    walked, sampled = [], []
+    for seed in range(3):
+        doc = strip_meta(random_workstations(50, seed, slop_rule='remaining'))
+        new = solve(parse_problem(doc), improve=False, optimize=False)
+        old = solve(parse_problem(doc), improve=False, optimize=False, ett_walk=False)
+        assert new.feasible and old.feasible
+        _check_tour(doc, new)
+        assert new.stats['prefixes_expanded'] == 50 and new.stats['walk_steps'] > 0
+        assert 'walk_steps' not in old.stats
+        assert any('walk' in step['reasons'] for step in new.task_steps())
+        again = solve(parse_problem(doc), improve=False, optimize=False)
+        assert again.task_steps() == new.task_steps()                # deterministic
+        walked.append(new.stats['tour_length'])
+        sampled.append(old.stats['tour_length'])
+    assert sum(walked) < 0.9 * sum(sampled)
+    assert all(w <= s * 1.01 for w, s in zip(walked, sampled))
+
+
+def test_walk_is_a_completion_that_keeps_the_chain_at_every_step():
+    """A daughter's walk is a real schedule: each step keeps the chain; it ends at its ETT."""
+    doc = strip_meta(random_workstations(30, 5, slop_rule='remaining'))
+    problem = parse_problem(doc)
+    sda = problem.sda()
+    searcher = Searcher(sda, problem.domain, 0.0, SearchOptions(max_expansions=1))
+    searcher.run()
+    assert searcher.walk
+    root = Prefix(None, None, problem.domain.initial_world, sda.initial(), 0.0, 0, None,
+                  sda.pending(sda.initial()))
+    cands, dead = searcher.ready(root)
+    assert dead is None and len(cands) > 1
+    children = [searcher.make_child(root, c) for c in cands]
+    children = [p for p in children if searcher.chain_lateness(p) <= 1e-6]
+    together = searcher._walks(children)
+    for child, (finish, order) in zip(children, together):
+        alone = searcher._walks([child])[0]
+        assert alone[0] == finish and list(alone[1]) == list(order)
+        prefix = child
+        for j in order:
+            prefix = searcher.place(prefix, int(j))
+            assert prefix is not None and searcher.chain_lateness(prefix) <= 1e-6
+        assert not prefix.pending and prefix.now == pytest.approx(finish)
+
+
+def test_walk_is_off_by_default_above_walk_max_and_off_the_chain():
+    """The walk costs O(N) numpy per step of N steps per daughter: default up to WALK_MAX."""
+    from bumpers_ros.schedule.search import WALK_MAX
+    doc = strip_meta(random_workstations(WALK_MAX + 1, 0))
+    big = solve(parse_problem(doc), improve=False, optimize=False)
+    assert big.feasible and 'walk_steps' not in big.stats
+    problem = parse_problem(CHAIN_DOC)
+    for options in ({'deadline_chain': False}, {'strategy': 'depth'}, {'ett_walk': False}):
+        r = solve(problem, improve=False, optimize=False, **options)
+        assert 'walk_steps' not in r.stats
+    assert 'walk_steps' in solve(problem, improve=False, optimize=False).stats

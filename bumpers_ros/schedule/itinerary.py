@@ -25,6 +25,7 @@ REASONS = {
     'dependents': 'other tasks wait on it (task weight, 4.2.2)',
     'first': 'kept when no thinning criterion applies',
     'on-the-way': 'among the least time added before the approaching deadline (4.2.2)',
+    'walk': "the next task of the parent's ETT walk, its best completion (4.7.1)",
     'improved': 'moved by the improvement phase after the search (improve.py)',
 }
 

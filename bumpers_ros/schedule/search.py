@@ -6,13 +6,14 @@ queue of bounded size that the search falls back on when the front runs dry. The
 the ready tasks with their numbers; thinning keeps the tasks with dependents, the two
 nearest deadlines, the two smallest state transitions and the two least slacks; critics
 (section 4.7.3) prune and re-weight. The front is ordered by the prefix rating (the ETT of
-4.7.1), the search keeps to its favourite daughter unless the ETT says otherwise, a pairwise
+4.7.1; where the deadline chain runs, the finish of a greedy completion that keeps it), the
+search keeps to its favourite daughter unless the ETT says otherwise, a pairwise
 window check refuses problems no order can meet, and time / expansion budgets end with the
 best schedule so far (docs/scheduler.md, "The search"). Domain-independent: all state
 questions go to the state objects through the problem's domain.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import heapq
 import itertools
 import math
@@ -34,6 +35,7 @@ PAIR_ROUNDS = 50          # rounds of pairwise window propagation at most
 DIVES = 3                 # prefixes a budget's greedy completion starts from
 TIE = 1e-6                # weight of the Figure 6.1 expansion score in the best-first key
 DELAYED = 1e9             # score penalty of a sibling the delay-deadline critic sets aside
+WALK_MAX = 200            # tasks above which the ETT walk is off by default (O(N^3) in all)
 
 
 @dataclass
@@ -57,6 +59,8 @@ class SearchOptions:
     deadline_chain: bool = True          # deadline-chain critic and on-the-way rating (4.7)
     commitment: float = 0.03             # best: keep to the favourite within 3 % of ETT ...
     commitment_calm: float = 0.3         # ... 30 % until a deadline critic has fired
+    ett_walk: Optional[bool] = None      # ETT: the chain-keeping greedy completion (4.7.1);
+    #                                      None: with the deadline chain, N <= WALK_MAX
     progress: Optional[Callable[[Dict[str, object]], None]] = None   # called every 2 s
 
     def limits(self, n: int) -> Tuple[int, int, int, int]:
@@ -89,12 +93,13 @@ class Prefix:
     """A schedule prefix: parent link (no copied step list), world, SDA state, rating."""
 
     __slots__ = ('parent', 'step', 'world', 'sda', 'now', 'done', 'features', 'score',
-                 'serial', 'pending', 'bound')
+                 'serial', 'pending', 'bound', 'walk')
 
     def __init__(self, parent, step, world, sda, now, done, features, pending):
         self.parent, self.step, self.world, self.sda = parent, step, world, sda
         self.now, self.done, self.features, self.pending = now, done, features, pending
         self.score, self.serial, self.bound = 0.0, 0, now
+        self.walk = None          # the greedy completion's order from here (ett_walk)
 
     def steps(self) -> List[StepRecord]:
         """Return the steps from the first to this prefix's last."""
@@ -155,6 +160,8 @@ class Searcher:
         self.alt_groups = self._alternative_groups()
         self.status = 'feasible'              # or 'budget_exhausted' (run)
         self.chain, self.chain_opens = False, False     # deadline-chain critic (run)
+        self.walk = False                 # ETT from the greedy completion (run)
+        self.walked = 0                   # steps walked by those completions
         # Loop condensation (chapter 5) extends the prefix it condensed: depth-first there.
         self.strategy = options.strategy or ('depth' if sda.loops else 'best')
         self.seen = {} if options.transpositions and not sda.loops else None
@@ -296,6 +303,10 @@ class Searcher:
                 order = np.argpartition(key, m - 1)[:m] if len(idx) > m else range(len(idx))
                 for p in order:
                     picks.setdefault(int(p), []).append(reason)
+            if prefix.walk is not None and len(prefix.walk[1]):
+                p = np.nonzero(idx == prefix.walk[1][0])[0]
+                if len(p):
+                    picks.setdefault(int(p[0]), []).append('walk')
         self.thinned += len(idx) - len(picks)
         out = []
         for p, reasons in sorted(picks.items()):
@@ -636,6 +647,13 @@ class Searcher:
             self._travel_matrix(root.world)
             self.chain_opens = bool((self.v_open > root.now).any())
             self.chain = True
+            walk = self.options.ett_walk
+            self.walk = (n <= WALK_MAX if walk is None else walk) and \
+                not self.chain_opens and self.strategy == 'best'
+            if self.walk:
+                rank = self.np.full(n, n, dtype=self.np.int64)
+                rank[self.edd] = self.np.arange(len(self.edd))
+                self.edd_rank = rank
         if clash:
             return self._outcome(None, f'infeasible: {clash}', stats, cpu0)
         front: List[Prefix] = [root]
@@ -756,7 +774,11 @@ class Searcher:
                 stats['transpositions'] = stats.get('transpositions', 0) + \
                     len(children) - len(fresh)
                 children = fresh
-            children.sort(key=lambda p: (-p.score, p.serial))
+            if self.walk:
+                children.sort(key=lambda p: (p.score < -0.5 * DELAYED, -self.select(p),
+                                             p.serial))
+            else:
+                children.sort(key=lambda p: (-p.score, p.serial))
             favourite = children[0] if children and children[0].score > -0.5 * DELAYED \
                 else None
             keep, spill = children[:bush], children[bush:]
@@ -954,6 +976,8 @@ class Searcher:
         self._trace_ready(live, prefix.now)
         if self.chain and len(live) > 1:
             self._deadline_chain(prefix, live)
+        if self.walk:
+            self._walk_ratings(prefix, live)
         if urgent:
             self.board.fire('delay-deadline')
             for c in live:
@@ -998,6 +1022,114 @@ class Searcher:
                     slack = min(slack, float(after[k]) - start + gain)
             out.append(max(0.0, -slack))
         return out
+
+    def _walk_ratings(self, prefix: Prefix, live: List[Candidate]) -> None:
+        """Rate the daughters by their greedy completion under the deadline chain (4.7.1).
+
+        The ETT of a daughter becomes the finish of its walk (``_walks``), an actual
+        completion, so the ETTs of prefixes of different depths compare. The daughter the
+        parent's own walk goes to next has the rest of that walk (the walk is deterministic);
+        the others walk afresh, together. Daughters the chain set aside keep their ETT.
+        """
+        parent_ett = prefix.features.ett if prefix.features else None
+        walk = prefix.walk
+        fresh = []
+        for c in live:
+            child = c.child
+            if child.score < -0.5 * DELAYED:
+                continue
+            if walk is not None and len(walk[1]) and int(walk[1][0]) == c.task:
+                child.walk = (walk[0], walk[1][1:])
+            else:
+                fresh.append(child)
+        for child, found in zip(fresh, self._walks(fresh)):
+            child.walk = found
+        for c in live:
+            child = c.child
+            if child.walk is None:
+                continue
+            finish = child.walk[0]
+            if not math.isfinite(finish):
+                child.walk = None
+                continue
+            ett = max(finish, child.bound)
+            trend = (parent_ett if parent_ett is not None else ett) - ett
+            child.features = replace(child.features, ett=ett, ett_trend=trend)
+            child.score = expansion_score(child.features, self.weights)
+
+    def _walks(self, starts: List[Prefix]) -> List[Tuple[float, object]]:
+        """Return the finish and order of each prefix's greedy completion (inf: none).
+
+        Each step goes to the nearest remaining task after which the deadline chain
+        (chain_lateness: the remaining tasks in deadline order) still meets every deadline;
+        the chain's head always does while the prefix's chain does, so the walk completes
+        whenever the chain says it can. Prefixes with the same number of tasks left (the
+        daughters of one prefix) walk together, one numpy step for all, O(N) per step: the
+        nearest task is taken at once when the chain's least slack covers its detour, else
+        every task's chain is checked (prefix and suffix minima, as _daughters_chain_lateness).
+        """
+        np = self.np
+        out: List[Tuple[float, object]] = [(INF, None)] * len(starts)
+        groups: Dict[int, List[int]] = {}
+        for i, p in enumerate(starts):
+            groups.setdefault(len(p.pending), []).append(i)
+        travel, due, dur = self.travel, self.v_due, self.v_dur
+        for m, rows in groups.items():
+            group = [starts[i] for i in rows]
+            r = len(group)
+            seq = np.array([sorted(p.pending, key=lambda j: self.edd_rank[j]) for p in group],
+                           dtype=np.int64).reshape(r, m)
+            cur = np.array([p.step.task for p in group], dtype=np.int64)
+            now = np.array([p.now for p in group], dtype=float)
+            alive = np.ones(r, dtype=bool)
+            order = np.empty((r, m), dtype=np.int64)
+            rr = np.arange(r)
+            for step in range(m):
+                k = m - step
+                trip = travel[cur[:, None], seq]
+                t0 = now[:, None] + trip + dur[seq]
+                pick = np.argmin(trip, axis=1)
+                if k > 1:
+                    legs = travel[seq[:, :-1], seq[:, 1:]]
+                    cum = np.zeros((r, k))
+                    np.cumsum(legs, axis=1, out=cum[:, 1:])
+                    terms = due[seq] - cum - np.cumsum(dur[seq], axis=1)
+                    to_head = now + travel[cur, seq[:, 0]]
+                    # the detour the nearest task puts before the chain (none: the head)
+                    detour = t0[rr, pick] + travel[seq[rr, pick], seq[:, 0]] - to_head
+                    detour[pick == 0] = 0.0
+                    if not (terms.min(axis=1) - to_head >= detour - EPS).all():
+                        pick = self._walk_picks(seq, trip, t0, legs, terms, alive)
+                now = t0[rr, pick]
+                cur = seq[rr, pick]
+                order[:, step] = cur
+                keep = np.ones((r, k), dtype=bool)
+                keep[rr, pick] = False
+                seq = seq[keep].reshape(r, k - 1)
+            self.walked += r * m
+            for i, row in enumerate(rows):
+                out[row] = (float(now[i]) if alive[i] else INF, order[i])
+        return out
+
+    def _walk_picks(self, seq, trip, t0, legs, terms, alive):
+        """Return each walk's nearest task after which its deadline chain holds (_walks)."""
+        np = self.np
+        travel, dur = self.travel, self.v_dur
+        r, k = seq.shape
+        before = np.full((r, k), INF)              # least slack term before each task ...
+        np.minimum.accumulate(terms[:, :-1], axis=1, out=before[:, 1:])
+        after = np.full((r, k), INF)               # ... and after it
+        after[:, :-1] = np.minimum.accumulate(terms[:, :0:-1], axis=1)[:, ::-1]
+        head = np.repeat(seq[:, :1], k, axis=1)
+        head[:, 0] = seq[:, 1]
+        start = t0 + travel[seq, head]
+        gain = np.full((r, k), INF)                # what leaving a task out saves the rest
+        gain[:, 0] = legs[:, 0]
+        gain[:, 1:k - 1] = legs[:, :-1] + legs[:, 1:] - travel[seq[:, :-2], seq[:, 2:]]
+        gain[:, :k - 1] += dur[seq[:, :-1]]
+        ok = np.minimum(before - start, after - start + gain) >= -EPS
+        alive &= ok.any(axis=1)
+        return np.argmin(np.where(ok, trip, INF), axis=1)
 
     def _deadline_chain(self, prefix: Prefix, live: List[Candidate]) -> None:
         """Potential-deadline critic over the chain of deadlines (4.7.3): set daughters aside.
@@ -1100,6 +1232,8 @@ class Searcher:
     def _outcome(self, prefix, reason, stats, cpu0) -> SearchOutcome:
         stats['critics_fired'] = dict(self.board.fired)
         stats['thinned'] = self.thinned
+        if self.walk:
+            stats['walk_steps'] = self.walked
         stats['final_weights'] = self.weights.as_dict()
         stats['peak_weights'] = self.board.peak_weights()
         stats['cpu_time'] = round(_time.process_time() - cpu0, 6)

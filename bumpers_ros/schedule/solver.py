@@ -17,7 +17,7 @@ from bumpers_ros.schedule.search import Searcher, SearchOptions, STRATEGIES
 PROPAGATE_MAX_TASKS = 300
 OPTIONS = ('improve', 'propagate', 'front', 'bushiness', 'backup', 'backup_factor', 'thin',
            'max_expansions', 'weights', 'strategy', 'optimize', 'optimize_expansions',
-           'loops', 'time_limit', 'deadline_chain')
+           'loops', 'time_limit', 'deadline_chain', 'ett_walk')
 
 
 def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
@@ -28,7 +28,8 @@ def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
     thin, max_expansions, weights (mapping of Table 6.2 factors), strategy (best, depth,
     score), optimize, optimize_expansions, loops, time_limit (s: then the best so far and
     ``stats.status = 'budget_exhausted'``), deadline_chain (bool: the deadline-chain
-    critic and the on-the-way rating, docs/scheduler.md "The search").
+    critic and the on-the-way rating, docs/scheduler.md "The search"), ett_walk (None: auto;
+    bool: the ETT as the finish of a greedy completion that keeps the deadline chain).
     ``progress`` gets a dict every 2 s of search.
     """
     cpu0 = _time.process_time()
@@ -44,7 +45,7 @@ def solve(problem: Problem, trace: Optional[Callable[[str], None]] = None,
         strategy=opts.get('strategy'), optimize=opts.get('optimize'),
         optimize_expansions=opts.get('optimize_expansions'),
         time_limit=opts.get('time_limit'), progress=progress,
-        deadline_chain=opts.get('deadline_chain', True))
+        deadline_chain=opts.get('deadline_chain', True), ett_walk=opts.get('ett_walk'))
     if search_opts.strategy not in STRATEGIES + (None,):
         raise TypeError(f'solve: strategy must be one of {", ".join(STRATEGIES)}, got '
                         f'{search_opts.strategy!r}')

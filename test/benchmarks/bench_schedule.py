@@ -14,6 +14,8 @@ instance, and CPU time. Solvers (``--solvers``):
   complete schedule): ``solve(optimize=False, improve=False)``;
 * ``bnb``: the search then branch and bound (``optimize=True``; ``--bnb-limit`` seconds);
 * ``improve``: the search then the 2-opt / Or-opt phase (the package default for these);
+* ``nowalk``: the search alone with the ETT's sampled step instead of the walk
+  (``ett_walk=False``: the default before issue 12's walk);
 * ``depth``: the greedy depth-first front order (``strategy='depth'``), search alone;
 * ``nn``: nearest neighbour (the nearest station that keeps every other one reachable in
   time) then the same improvement phase: the plain baseline; ``nn0``: without improvement;
@@ -47,7 +49,8 @@ FAMILIES = {'pool': ('pool', 0.02), 'remaining': ('remaining', 0.02),
 OURS = {'search': {'optimize': False, 'improve': False},
         'bnb': {'optimize': True, 'improve': False},
         'improve': {'optimize': False, 'improve': True},
-        'depth': {'optimize': False, 'improve': False, 'strategy': 'depth'}}
+        'depth': {'optimize': False, 'improve': False, 'strategy': 'depth'},
+        'nowalk': {'optimize': False, 'improve': False, 'ett_walk': False}}
 SOLVERS = tuple(OURS) + ('nn', 'nn0', 'pyvrp', 'ortools')
 TOLERANCE = 1e-6        # plus the peers' rounding allowance: lateness that counts as in time
 
