@@ -85,3 +85,9 @@ def test_office_lobby_to_a_room_arrives_through_its_door(goal, seed):
     # its gap (or saw it) before the window of the door look ended
     assert any(e['kind'] == 'opening' for e in ex.events), ex.events
     assert not any(e['kind'] == 'contingency' for e in ex.events), ex.events
+    # before the turn into the door the robot stopped, homed, looked at the door's wall and
+    # placed itself along the way by the near jamb (at most a few tenths of a metre)
+    kinds = [e['kind'] for e in ex.events]
+    assert kinds.count('door_check') == 1 and len(ex.events[kinds.index('door_check')]
+                                                  ['looks']) == 2, ex.events
+    assert 'door_jamb' in kinds and abs(ex.events[kinds.index('door_jamb')]['moved']) < 0.5

@@ -264,3 +264,68 @@ def test_an_opening_the_map_is_sure_of_moves_the_belief_not_the_route():
         assert len(moved) == 1, said
         shifts.append(float(moved[0].split('(')[1].split(',')[0]))
     assert 0.45 < shifts[1] - shifts[0] < 0.75, shifts      # the looks are 0.1 m apart
+
+
+# a corridor along x, 2 m wide; a room north of it, its door a 1 m gap at x = 9.5..10.5
+DOOR = parse_map({'name': 'door', 'robot_start': [1.0, 1.0, 0.0],
+                  'walls': [{'id': 'south', 'points': [[0, 0], [20, 0]]},
+                            {'id': 'north_a', 'points': [[0, 2], [9.5, 2]]},
+                            {'id': 'north_b', 'points': [[10.5, 2], [20, 2]]},
+                            {'id': 'room', 'points': [[6, 2], [6, 6], [14, 6], [14, 2]]}]})
+DOOR_ROUTE = {
+    'segments': [
+        {'index': 0, 'feedback': 'follow_wall', 'type': '1F', 'side': 'left',
+         'wall_distance': 1.0, 'start': 0.0, 'length': 9.0, 'max_length': 9.0,
+         'wall': {'id': 'north_a', 'geometry': [[0, 2], [20, 2]]},
+         'entry': {'x': 1.0, 'y': 1.0, 'yaw': 0.0}, 'exit': {'x': 10.0, 'y': 1.0, 'yaw': 0.0},
+         'landmark': {'kind': 'door', 'side': 'left', 'n': 1,
+                      'door': {'geometry': [[9.5, 2.0], [10.5, 2.0]], 'gap': 1.0}}},
+        {'index': 1, 'feedback': 'none', 'type': '3F', 'start': 9.0, 'length': 3.0,
+         'entry': {'x': 10.0, 'y': 1.0, 'yaw': math.pi / 2},
+         'exit': {'x': 10.0, 'y': 4.0, 'yaw': math.pi / 2},
+         'path': [[10.0, 1.0], [10.0, 4.0]], 'landmark': {'kind': 'goal'}}],
+    'start_pose': (1.0, 1.0, 0.0), 'goal': (10.0, 4.0), 'length': 12.0}
+
+
+def test_before_a_door_the_robot_stops_homes_looks_and_finds_the_jamb():
+    # the encoder reads 0.2 m short: the true robot is 0.2 m further along than believed.
+    # Before the turn into the door the check stops, homes the wheel, looks twice at the
+    # door's wall and creeps on with a look forward of abeam until the near jamb: the belief
+    # moves the 0.2 m on, and the robot goes through the gap to the goal
+    until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [8.0, 10.0],
+             'wall_distance': 1.0, 'depth': 0.5}
+    body = [Instruction('wait', {'distance': 0.3})]
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}),
+                         Instruction('follow', {'segment': 0}),
+                         Loop(body, until, (0, 100)),
+                         Instruction('follow', {'segment': 1}),
+                         Instruction('goal', {})], DOOR_ROUTE)
+    robot, truth = FakeRobot(), WallSet(DOOR)
+    ex = Executor(prog, DOOR, robot)
+    enc, t, pinged, steer, homed_at = 0.0, 0.0, 0, 0.0, None
+    ex.on_counters(t, enc, 0.0, 0.0)
+    while t < 200.0 and ex.tick() is None:
+        t += 0.05
+        enc += ex.speed * 0.05 if ex.drive_on else 0.0
+        steer = min(ex.steer_cmd, ex.lim.steer_limit)
+        if steer >= ex.lim.steer_limit - 1e-9 and homed_at is None:
+            homed_at = ex.belief.x
+        ex.on_counters(t, enc, steer, ex.head_target)
+        if robot.pings > pinged:
+            pinged = robot.pings
+            b = ex.belief
+            x = b.x + (0.2 if not ex.events or 'door_jamb' not in
+                       [e['kind'] for e in ex.events] else 0.0)
+            r = truth.fan(x, b.y, b.yaw + ex.head_target, ex.lim.half_angle, ex.lim.d_max,
+                          ex.lim.rays)
+            ex.on_reading(Reading(t, r, ex.head_target, ex.lim.d_max))
+    kinds = [e['kind'] for e in ex.events]
+    assert 'door_check' in kinds and 'door_jamb' in kinds, ex.events
+    check = ex.events[kinds.index('door_check')]
+    assert len(check['looks']) == 2 and all(90 <= a <= 150 for a in check['looks']), check
+    assert check['jamb_look'] == 70.0
+    assert homed_at is not None and 8.5 < homed_at < 9.2, homed_at   # stopped before the turn
+    jamb = ex.events[kinds.index('door_jamb')]
+    assert 0.12 < jamb['moved'] < 0.28, jamb
+    assert ex.outcome is not None and ex.outcome.outcome == 'arrived', ex.outcome

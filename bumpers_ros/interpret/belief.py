@@ -141,6 +141,13 @@ class Belief:
         s = self.settings
         self.P[3, 3] += abs(int(pulses)) * s.lost_p * s.lost_weight * s.step ** 2
 
+    def doubt_heading(self, sd: float) -> None:
+        """Widen the heading's variance to at least ``sd`` (rad): the next readings decide it."""
+        if self.P[2, 2] < sd * sd:
+            scale = sd / math.sqrt(max(self.P[2, 2], 1e-12))
+            self.P[2, :] *= scale
+            self.P[:, 2] *= scale
+
     def homed(self) -> None:
         """Reset the offset: the limit switch put wheel and counter back in step."""
         self.beta = 0.0

@@ -174,6 +174,12 @@ class Executor:
         self._near_cache: Dict[int, set] = {}
         self._rounded: set = set()     # segments whose course is rounded onto the next one
         self.door_radius = 0.45        # m, the turn into a door (a 1 m gap leaves 0.27 m)
+        self.door_check = True          # stop where the turn into a door starts: home, look
+        self.door_doubt = math.radians(8.0)     # heading sd the door check's looks start from
+        self.door_lead = 0.6            # m before the turn's start the door check stops
+        self.door_edge_head = math.radians(70)  # the jamb look: 20 deg forward of abeam
+        self._turn_start: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
+        self._door_checked: set = set()     # the door segments checked
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
         self.path_scale = 1.0
         self.autocorrect = 0.1        # m between servo corrections while an op blocks
@@ -202,7 +208,7 @@ class Executor:
         self._update_position()
         if self.block is not None and self.drive_on and self.autocorrect > 0 and \
                 self.block['kind'] in ('measure', 'wait', 'travel', 'scan', 'turn', 'goal',
-                                       'stop_near_wall', 'position') and \
+                                       'stop_near_wall', 'position', 'door_edge') and \
                 encoder - self._corrected_at >= self.autocorrect:
             self._correct()
         if not self.trace or math.hypot(self.trace[-1][0] - self.belief.x,
@@ -278,8 +284,10 @@ class Executor:
             # the last line of defence: a wall right ahead whatever the plan says
             self._finish('plan_failed', f'a wall {value:.2f} m ahead: stopped short of it')
             return
-        if self.block and self.block.get('kind') in ('measure', 'stop_near_wall', 'scan'):
+        if self.block and self.block.get('kind') in ('measure', 'stop_near_wall', 'scan',
+                                                     'door_edge'):
             self.block['reading'] = value
+            self.block['stamp'] = r.stamp
         self.awaiting_reading = False
 
     def on_collision(self, stamp: float, wall: str = '') -> None:
@@ -299,6 +307,8 @@ class Executor:
         """Run instructions until one blocks; return the outcome once the program ended."""
         if self.outcome is not None or self.now is None:
             return self.outcome
+        if self._door_check_due():
+            self._start_door_check()
         for _ in range(200):
             if self.block is not None and not self._blocked_done():
                 break
@@ -865,6 +875,17 @@ class Executor:
                           'since': self.now, 'readings': []}
         elif op == 'fail':
             self._finish('plan_failed', str(a['reason']))
+        elif op == 'resume':            # the executor's own: back to the op a check cut short
+            self.block = a['block']
+        elif op == 'door_edge':         # the executor's own: creep on until the jamb is seen
+            p, u = self._turn_start[self.segment]
+            bearing = math.atan2(u[1], u[0]) + _angle(a['head'])
+            self._head(wrap(bearing - self.belief.yaw))
+            self.block = {'kind': 'door_edge', 'phase': 1, 'since': self.now,
+                          'head': _angle(a['head']), 'bearing': bearing, 'p': p, 'u': u,
+                          'speed': self.speed, 'closed': None,
+                          'until': (self.encoder or 0.0) + self.door_lead + 0.5}
+            self.speed = self.lim.speeds[0]
 
     def _blocked_done(self) -> bool:
         b, now = self.block, self.now
@@ -894,6 +915,8 @@ class Executor:
             return self.position >= b['at'] - 0.02 or not self.drive_on or self.speed <= 0
         if kind in ('measure', 'stop_near_wall', 'scan'):
             return self._measure_step(b)
+        if kind == 'door_edge':
+            return self._door_edge_step(b)
         if kind == 'homing':
             if b['phase'] == -1:
                 if self.wheel_speed > 0.0 and now - b['since'] < 10.0:
@@ -973,7 +996,7 @@ class Executor:
         if kind == 'scan':
             b['readings'].append(value)
             b['k'] += 1
-            if b['k'] >= len(b['angles']):
+            if b['k'] >= len(b['angles']) or self._scan_ends_before_door():
                 return True
             b['phase'] = 0
             return False
@@ -1006,6 +1029,183 @@ class Executor:
         b['pinged'] = now
         b['reading'] = None
         return False
+
+    # --- the check before a door --------------------------------------------------------
+    def _door_check_due(self) -> bool:
+        """Tell whether the robot is ``door_lead`` before the start of its turn into the door."""
+        k = self.segment
+        if not self.door_check or k not in self._turn_start or k in self._door_checked or \
+                not self.drive_on or self.outcome is not None:
+            return False
+        if self.block is not None and self.block['kind'] in ('homing', 'turn', 'goal',
+                                                             'stop_near_wall', 'door_edge'):
+            return False
+        p, u = self._turn_start[k]
+        ahead = float(np.dot(np.subtract((self.belief.x, self.belief.y), p), u))
+        v = max(self.wheel_speed, 0.0)
+        coast = v * v / (2.0 * max(self._floor_deceleration(), 1e-3))
+        if ahead > 0.2:                 # well past it (a landmark moved the course): no check
+            self._door_checked.add(k)
+            return False
+        return ahead >= -(self.door_lead + coast + 0.02)
+
+    def _start_door_check(self) -> None:
+        """Stop before the turn into the door, home, look at its wall, find its jamb (2.6.1).
+
+        The turn into a 1 m gap leaves the body 0.27 m either side: heading, place along the
+        way and the steering's offset must be right. Stopped ``door_lead`` before the turn,
+        the wheel is homed (its lost pulses and the belief's guess of them both reset, 2.2.1);
+        two looks at the door's wall behind the gap, at different angles, give the distance
+        and the heading; a creep with a look forward of abeam finds the near jamb, the place
+        along the way. Then the plan goes on where the check cut it short.
+        """
+        k = self.segment
+        self._door_checked.add(k)
+        saved = self.block if self.block is not None and \
+            self.block['kind'] in ('position', 'travel') else None
+        looks, edge = self._door_looks(k)
+        # the head swings to the first look while the robot coasts and the wheel homes
+        nodes = [Instruction('set_head', {'angle': h}) for h in looks[:1]]
+        nodes += [Instruction('stop'), Instruction('home_steering')]
+        nodes += [Instruction('measure_distance', {'head': h}) for h in looks]
+        nodes += [Instruction('steering_correction')]
+        if edge is not None:
+            nodes.append(Instruction('door_edge', {'head': edge}))
+        nodes.append(Instruction('set_drive', {'on': True}))
+        if saved is not None:
+            nodes.append(Instruction('resume', {'block': saved}))
+        self.block = None
+        self.stack.append(_Frame(nodes))
+        if self.door_doubt > 0:
+            self.belief.doubt_heading(self.door_doubt)
+        self.events.append({'kind': 'door_check', 'position': self.position,
+                            'looks': [round(math.degrees(h), 1) for h in looks],
+                            'jamb_look': None if edge is None else round(math.degrees(edge), 1)})
+        self.log(f'door check at {self.position:.2f} m: home, look at '
+                 f'{[round(math.degrees(n.args["head"])) for n in nodes if "head" in n.args]}')
+
+    def _door_edge_step(self, b: Dict[str, Any]) -> bool:
+        """Creep on, looking forward of abeam, until the near jamb: then place the belief.
+
+        The look keeps its bearing while the course bends; the creep ends where the turn
+        begins. The map says where, from the belief's pose, the look turns open; where it
+        really does, the robot is: the belief moves along the way by the difference.
+        """
+        now, u = self.now, b['u']
+        if b['phase'] == 1:
+            if abs(self.head_counter - self.head_target) >= math.radians(0.5) and \
+                    now - b['since'] < 25.0:
+                return False
+            self._drive(True)
+            b['phase'] = 2
+        ahead = float(np.dot(np.subtract((self.belief.x, self.belief.y), b['p']), u))
+        done = (self.encoder or 0.0) >= b['until'] or ahead > 0.1   # the turn has begun
+        if b['phase'] == 2 and not done:
+            # the look keeps its bearing while the course bends toward the turn
+            self._head(wrap(b['bearing'] - self.belief.yaw))
+            self.robot.ping()
+            b['phase'], b['pinged'], b['reading'] = 3, now, None
+            return False
+        if b['phase'] == 3:
+            if b.get('reading') is None:
+                if now - b['pinged'] > 1.0:
+                    b['phase'] = 2
+                return done
+            value, b['phase'] = b['reading'], 2
+            closed = b['closed']
+            if math.isfinite(value) and (closed is None or value < closed + 0.4):
+                b['closed'] = value
+            elif closed is not None:
+                past = self.belief.pose_at(b.get('stamp', now))
+                back = past[:2] - 0.6 * u
+                d = self._edge_offset(back, math.atan2(u[1], u[0]), b['head'], 1.2)
+                if d is not None:
+                    delta = d - 0.6         # the robot is this far on from where it believed
+                    self.belief.shift(delta * u[0], delta * u[1])
+                    self._update_position()
+                    self.events.append({'kind': 'door_jamb', 'moved': delta,
+                                        'position': self.position})
+                    self.log(f'door jamb seen: belief moved {delta:+.2f} m along the way')
+                done = True
+        if done:
+            self.speed = b['speed']
+            if self.drive_on:
+                self.robot.command(drive=self.speed)
+            return True
+        return False
+
+    def _scan_ends_before_door(self) -> bool:
+        """Tell whether a scan must end: its loop's position is reached and a door turn is next.
+
+        A scan takes seconds; driving on through it would carry the robot past the start of
+        the turn into the door, which the door check must stop at.
+        """
+        if not self.door_check or self._door(self.segment + 1) is None:
+            return False
+        return any(f.watch is not None and f.watch.until.get('event') == 'position' and
+                   self.position >= float(f.watch.until.get('at', 0.0)) for f in self.stack)
+
+    def _door_looks(self, k: int) -> Tuple[List[float], Optional[float]]:
+        """Return the check's looks: two for the heading, one forward for the near jamb.
+
+        From where the check stops (and 0.15 m either side of it), on the door's side, from
+        abeam backwards: the first look whose cone meets the door's wall clear of its ends
+        is the distance, the last the heading (the larger the incidence, the more a heading
+        error changes the reading). The jamb look is ``door_edge_head`` forward of abeam, if
+        its cone meets the wall there and the gap further on.
+        """
+        p, u = self._turn_start[k]
+        door = self._door(k)
+        if door is None:
+            return [], None
+        centre, n = door
+        side = 1.0 if float(u[0] * (centre[1] - p[1]) - u[1] * (centre[0] - p[0])) > 0 \
+            else -1.0
+        yaw = math.atan2(u[1], u[0])
+
+        def on_door_wall(x, y, head):
+            return self._on_door_wall(door, x, y, yaw + head)
+
+        stop = p - self.door_lead * u
+        edge = side * self.door_edge_head if self.door_edge_head else None
+        if edge is not None and not (on_door_wall(stop[0], stop[1], edge) and self._edge_offset(
+                stop, yaw, edge, self.door_lead + 0.4) is not None):
+            edge = None
+        good = []
+        for deg in range(90, 155, 5):
+            head = side * math.radians(deg)
+            ok = all(on_door_wall(*(stop + d * u), head) for d in (-0.15, 0.0, 0.15))
+            if ok:
+                good.append(head)
+        if len(good) < 2 or abs(good[-1] - good[0]) < math.radians(20):
+            return good[:1], edge
+        return [good[0], good[-1]], edge
+
+    def _on_door_wall(self, door, x: float, y: float, direction: float) -> bool:
+        """Tell whether a look's nearest return lies on the door's wall, clear of its ends."""
+        lim, walls = self.lim, self.walls
+        _, hit = walls.fan_hit(x, y, direction, lim.half_angle, 2.2, lim.rays)
+        return hit is not None and abs(float(np.dot(np.subtract(hit, door[0]), door[1]))) < 0.05 \
+            and not walls.near_corner(x, y, direction, lim.half_angle, 2.2, lim.rays, margin=0.2)
+
+    def _edge_offset(self, at, yaw: float, head: float, reach: float) -> Optional[float]:
+        """Return how far on from ``at`` the map's look at ``head`` turns open (m), if in reach.
+
+        The cone's nearest return: open once no ray meets the wall before the gap, more than
+        0.4 m beyond the wall's reading where the look starts.
+        """
+        lim, walls = self.lim, self.walls
+        c, sn = math.cos(yaw), math.sin(yaw)
+        first = walls.fan(at[0], at[1], yaw + head, lim.half_angle, lim.d_max, lim.rays)
+        if not math.isfinite(first):
+            return None
+        for i in range(1, int(reach / 0.01) + 1):
+            d = 0.01 * i
+            r = walls.fan(at[0] + d * c, at[1] + d * sn, yaw + head, lim.half_angle,
+                          lim.d_max, lim.rays)
+            if r > first + 0.4:
+                return d
+        return None
 
     # --- motion helpers ------------------------------------------------------------------
     def _head(self, angle: float) -> None:
@@ -1180,6 +1380,11 @@ class Executor:
             fillet = _fillet(own, door, self.door_radius)
             if fillet and len(fillet) > 2:
                 self._rounded.add(k)
+                u = np.subtract(own[-1], own[0])
+                # where the arc begins: after the course's own end if the corner lies beyond
+                start = fillet[1] if len(fillet) == 11 else fillet[0]
+                self._turn_start[k] = (np.asarray(start, float),
+                                       u / (float(np.hypot(*u)) or 1.0))
                 return [own[0]] + fillet + [door[-1]]
         if own:
             return own

@@ -70,14 +70,19 @@ class WallSet:
         t = t[rows, best]
         return np.where(t <= reach, t, math.inf)
 
-    def hit_wall(self, x: float, y: float, direction: float, half_angle: float,
-                 reach: float, rays: int = 21) -> Optional[str]:
-        """Return the id of the wall of the cone's nearest return (None: no return)."""
+    def _cone(self, x: float, y: float, direction: float, half_angle: float, reach: float,
+              rays: int) -> Tuple[np.ndarray, np.ndarray, int]:
+        """Cast the cone's rays: (their directions, their ranges, the nearest one's index)."""
         k = max(int(rays), 1)
         angles = direction + (np.linspace(-half_angle, half_angle, k) if k > 1 else
                               np.zeros(1))
         t = self.rays(x, y, angles, reach)
-        i = int(np.argmin(t))
+        return angles, t, int(np.argmin(t))
+
+    def hit_wall(self, x: float, y: float, direction: float, half_angle: float,
+                 reach: float, rays: int = 21) -> Optional[str]:
+        """Return the id of the wall of the cone's nearest return (None: no return)."""
+        _, t, i = self._cone(x, y, direction, half_angle, reach, rays)
         return self.ids[int(self.last_edge[i])] if math.isfinite(t[i]) else None
 
     def width_across(self, x: float, y: float, direction: float, reach: float) -> float:
@@ -87,11 +92,7 @@ class WallSet:
     def near_corner(self, x: float, y: float, direction: float, half_angle: float,
                     reach: float, rays: int = 21, margin: float = 0.15) -> bool:
         """Tell whether the cone's nearest return falls within ``margin`` of an edge's end."""
-        k = max(int(rays), 1)
-        angles = direction + (np.linspace(-half_angle, half_angle, k) if k > 1 else
-                              np.zeros(1))
-        t = self.rays(x, y, angles, reach)
-        i = int(np.argmin(t))
+        _, t, i = self._cone(x, y, direction, half_angle, reach, rays)
         if not math.isfinite(t[i]):
             return False
         e = int(self.last_edge[i])
@@ -99,6 +100,15 @@ class WallSet:
         along = float(self.last_u[i]) * length
         # the end of a wall piece (a jamb, a corner): the nearest ray flips between walls
         return min(along, length - along) < margin
+
+    def fan_hit(self, x: float, y: float, direction: float, half_angle: float, reach: float,
+                rays: int = 21) -> Tuple[float, Optional[Point2]]:
+        """Return the cone's nearest return (m, inf if none) and the point it comes from."""
+        angles, t, i = self._cone(x, y, direction, half_angle, reach, rays)
+        if not math.isfinite(t[i]):
+            return math.inf, None
+        d = float(t[i])
+        return d, (x + d * math.cos(angles[i]), y + d * math.sin(angles[i]))
 
     def fan(self, x: float, y: float, direction: float, half_angle: float, reach: float,
             rays: int = 21) -> float:
