@@ -52,6 +52,7 @@ def test_closed_loop_over_topics_reaches_the_lab(nodes, ros, amount):
     results = ros.collect(String, '/bumpers/result', latched=True)
     status = ros.collect(String, '/bumpers/status')
     program = ros.collect(String, '/bumpers/program', latched=True)
+    events = ros.collect(String, '/bumpers/events')
     truth = ros.collect(Odometry, '/sim/ground_truth')
     route_pub = ros.publisher(String, '/bumpers/route', latched=True)
     sched_pub = ros.publisher(String, '/bumpers/schedule', latched=True)
@@ -71,6 +72,11 @@ def test_closed_loop_over_topics_reaches_the_lab(nodes, ros, amount):
     st = [json.loads(x.data) for x in status]
     assert st and {'phase', 'position', 'progress', 'eta', 'belief'} <= set(st[-1])
     assert max(s['progress'] for s in st) > 0.9
+    # what the robot noticed reaches /bumpers/events: the second left corridor's opening
+    seen = [json.loads(e.data) for e in events]
+    seen = [e['observation'] for e in seen if e['kind'] == 'observation']
+    assert any(o['kind'] == 'opening' and o.get('group') == 'second_corridor'
+               for o in seen), seen
 
 
 def test_cancel_stops_the_robot_and_bad_payloads_are_survived(nodes, ros):

@@ -111,6 +111,7 @@ class RobotInterpreter(BumpersNode):
         self.create_service(Trigger, '/bumpers/cancel', self._on_cancel)
         self.robot = TopicRobot(self)
         self.executor_: Optional[Executor] = None
+        self.reported = 0               # the executor's events already on /bumpers/events
         self.goal_id: Optional[str] = None
         self.routes: Dict[str, dict] = {}
         self.finished: Deque[str] = deque(maxlen=MAX_FINISHED)
@@ -184,6 +185,7 @@ class RobotInterpreter(BumpersNode):
         ex.goal_tolerance = float(self.get_parameter('goal_tolerance').value)
         ex.autocorrect = float(self.get_parameter('autocorrect').value)
         self.executor_ = ex
+        self.reported = 0               # the executor's events already on /bumpers/events
         self.program_pub.publish(String(data=encode(
             PROGRAM_SCHEMA, goal_id=goal_id, text=program.text(),
             instructions=program.count())))
@@ -265,6 +267,13 @@ class RobotInterpreter(BumpersNode):
             ex.fail(f'interpreter error: {exc!r}')
             out = ex.outcome
             self.event('error', 'interpreter_error', repr(exc), goal_id=self.goal_id)
+        for seen in ex.events[self.reported:]:
+            # what the robot noticed on the way: landmarks, loops ended, door checks
+            at = seen.get('position')
+            where = f' at {at:.2f} m' if isinstance(at, (int, float)) else ''
+            self.event('info', 'observation', f'goal {self.goal_id}: {seen.get("kind")}{where}',
+                       goal_id=self.goal_id, observation=seen)
+        self.reported = len(ex.events)
         if out is not None and self.goal_id not in self.finished:
             self.robot.command(drive=0.0)
             self._result(self.goal_id, out.outcome, out.reason, remember=True, result=out)
