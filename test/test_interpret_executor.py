@@ -287,23 +287,26 @@ DOOR_ROUTE = {
     'start_pose': (1.0, 1.0, 0.0), 'goal': (10.0, 4.0), 'length': 12.0}
 
 
-def test_before_a_door_the_robot_stops_homes_looks_and_finds_the_jamb():
-    # the encoder reads 0.2 m short: the true robot is 0.2 m further along than believed.
-    # Before the turn into the door the check stops, homes the wheel, looks twice at the
-    # door's wall and creeps on with a look forward of abeam until the near jamb: the belief
-    # moves the 0.2 m on, and the robot goes through the gap to the goal
+def _door_program():
     until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [8.0, 10.0],
              'wall_distance': 1.0, 'depth': 0.5}
-    body = [Instruction('wait', {'distance': 0.3})]
-    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+    return Program('g', [Instruction('set_speed', {'speed': 0.3}),
                          Instruction('set_drive', {'on': True}),
                          Instruction('follow', {'segment': 0}),
-                         Loop(body, until, (0, 100)),
+                         Loop([Instruction('wait', {'distance': 0.3})], until, (0, 100)),
                          Instruction('follow', {'segment': 1}),
                          Instruction('goal', {})], DOOR_ROUTE)
-    robot, truth = FakeRobot(), WallSet(DOOR)
-    ex = Executor(prog, DOOR, robot)
-    enc, t, pinged, steer, homed_at = 0.0, 0.0, 0, 0.0, None
+
+
+def _drive_through_door(world, off):
+    """Run the door program on made-up counters; the truth is the belief moved by off(ex).
+
+    Returns the executor, the belief's x where the wheel reached its left stop, and the
+    belief's error against that truth at the end.
+    """
+    robot, truth = FakeRobot(), WallSet(world)
+    ex = Executor(_door_program(), world, robot)
+    enc, t, pinged, homed_at = 0.0, 0.0, 0, None
     ex.on_counters(t, enc, 0.0, 0.0)
     while t < 200.0 and ex.tick() is None:
         t += 0.05
@@ -314,12 +317,20 @@ def test_before_a_door_the_robot_stops_homes_looks_and_finds_the_jamb():
         ex.on_counters(t, enc, steer, ex.head_target)
         if robot.pings > pinged:
             pinged = robot.pings
-            b = ex.belief
-            x = b.x + (0.2 if not ex.events or 'door_jamb' not in
-                       [e['kind'] for e in ex.events] else 0.0)
-            r = truth.fan(x, b.y, b.yaw + ex.head_target, ex.lim.half_angle, ex.lim.d_max,
-                          ex.lim.rays)
+            b, (dx, dy) = ex.belief, off(ex)
+            r = truth.fan(b.x + dx, b.y + dy, b.yaw + ex.head_target, ex.lim.half_angle,
+                          ex.lim.d_max, ex.lim.rays)
             ex.on_reading(Reading(t, r, ex.head_target, ex.lim.d_max))
+    return ex, homed_at, off(ex)
+
+
+def test_before_a_door_the_robot_stops_homes_looks_and_finds_the_jamb():
+    # the encoder reads 0.2 m short: the true robot is 0.2 m further along than believed.
+    # Before the turn into the door the check stops, homes the wheel, looks twice at the
+    # door's wall and creeps on with a look forward of abeam until the near jamb: the belief
+    # moves the 0.2 m on, and the robot goes through the gap to the goal
+    ex, homed_at, _ = _drive_through_door(DOOR, lambda ex: (0.2, 0.0) if 'door_jamb' not in
+                                          [e['kind'] for e in ex.events] else (0.0, 0.0))
     kinds = [e['kind'] for e in ex.events]
     assert 'door_check' in kinds and 'door_jamb' in kinds, ex.events
     check = ex.events[kinds.index('door_check')]
@@ -329,3 +340,21 @@ def test_before_a_door_the_robot_stops_homes_looks_and_finds_the_jamb():
     jamb = ex.events[kinds.index('door_jamb')]
     assert 0.12 < jamb['moved'] < 0.28, jamb
     assert ex.outcome is not None and ex.outcome.outcome == 'arrived', ex.outcome
+
+
+def test_in_the_room_behind_the_door_the_robot_looks_at_its_nearer_side_wall():
+    # the plan has no look behind the door: in a room whose west wall is 1.2 m from the
+    # door's middle the robot looks at that wall abeam every 0.2 m to the goal; in a room
+    # whose walls are beyond the sonar's reach it does not look
+    walls = [{'id': 'south', 'points': [[0, 0], [20, 0]]},
+             {'id': 'north_a', 'points': [[0, 2], [9.5, 2]]},
+             {'id': 'north_b', 'points': [[10.5, 2], [20, 2]]},
+             {'id': 'room', 'points': [[8.8, 2], [8.8, 6], [14, 6], [14, 2]]}]
+    narrow = parse_map({'name': 'narrow', 'robot_start': [1.0, 1.0, 0.0], 'walls': walls})
+    looks = {}
+    for name, world in (('narrow', narrow), ('wide', DOOR)):
+        ex, _, _ = _drive_through_door(world, lambda ex: (0.0, 0.0))
+        assert ex.outcome is not None and ex.outcome.outcome == 'arrived', (name, ex.outcome)
+        looks[name] = ex._room_looked_at
+    # the west wall is on the left of a robot heading north into the room
+    assert looks['wide'] is None and looks['narrow'] is not None

@@ -180,6 +180,8 @@ class Executor:
         self.door_edge_head = math.radians(70)  # the jamb look: 20 deg forward of abeam
         self._turn_start: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
         self._door_checked: set = set()     # the door segments checked
+        self.room_look_every = 0.2      # m between looks at the room's nearer side wall
+        self._room_looked_at: Optional[float] = None
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
         self.path_scale = 1.0
         self.autocorrect = 0.1        # m between servo corrections while an op blocks
@@ -211,6 +213,7 @@ class Executor:
                                        'stop_near_wall', 'position', 'door_edge') and \
                 encoder - self._corrected_at >= self.autocorrect:
             self._correct()
+        self._room_look(encoder)
         if not self.trace or math.hypot(self.trace[-1][0] - self.belief.x,
                                         self.trace[-1][1] - self.belief.y) > 0.05:
             self.trace.append((self.belief.x, self.belief.y, stamp))
@@ -263,7 +266,8 @@ class Executor:
             seg = self.segments[self.segment] if self.segments else {}
             # in a 3F stretch the cone meets corners and jambs from every side: hold the
             # belief on the counters there; correct it where a wall is being followed
-            if seg.get('feedback', 'follow_wall') == 'follow_wall' or self.correct_in_3f:
+            if seg.get('feedback', 'follow_wall') == 'follow_wall' or self.correct_in_3f or \
+                    self._in_room():
                 self.belief.update(self.walls, value, r.head, r.stamp,
                                    placement=self.placement_sd)
             else:
@@ -1133,6 +1137,45 @@ class Executor:
                 self.robot.command(drive=self.speed)
             return True
         return False
+
+    def _in_room(self) -> bool:
+        """Tell whether the robot is on the goal's stretch, in the door it turned into or past."""
+        k = self.segment
+        if k != len(self.segments) - 1 or k - 1 not in self._turn_start:
+            return False
+        centre, n = self._door(k - 1)
+        return float(np.dot(np.array([self.belief.x, self.belief.y]) - centre, n)) > 0.05
+
+    def _room_look(self, encoder: float) -> None:
+        """In the room, every ``room_look_every`` m, look abeam at its nearer side wall.
+
+        The plan has no reading behind the door; the room's walls are the map's, so each
+        look corrects the belief's place across the way and, one after another, its heading.
+        Only while the robot drives on a stretch no look of the plan's is waiting on.
+        """
+        if not self.room_look_every or not self.drive_on or self.outcome is not None or \
+                self.block is None or \
+                self.block['kind'] not in ('travel', 'goal', 'position', 'wait') or \
+                not self._in_room():
+            return
+        if self._room_looked_at is not None and \
+                encoder - self._room_looked_at < self.room_look_every:
+            return
+        b, lim, walls = self.belief, self.lim, self.walls
+        best = None
+        for side in (math.pi / 2, -math.pi / 2):
+            d = b.yaw + side
+            r = walls.fan(b.x, b.y, d, lim.half_angle, lim.d_max, lim.rays)
+            # a side wall met square enough, not the door's wall grazed from inside the gap
+            if r < lim.d_max - 0.3 and (best is None or r < best[0]) and \
+                    walls.incidence(b.x, b.y, d, lim.d_max) < math.radians(40) and \
+                    not walls.near_corner(b.x, b.y, d, lim.half_angle, lim.d_max, lim.rays):
+                best = (r, side)
+        if best is None:
+            return
+        self._room_looked_at = encoder
+        self._head(best[1])
+        self.robot.ping()
 
     def _scan_ends_before_door(self) -> bool:
         """Tell whether a scan must end: its loop's position is reached and a door turn is next.

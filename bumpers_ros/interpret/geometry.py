@@ -89,6 +89,17 @@ class WallSet:
         """Distance to the nearest wall straight along ``direction`` (inf beyond ``reach``)."""
         return float(self.rays(x, y, np.array([direction]), reach)[0])
 
+    def incidence(self, x: float, y: float, direction: float, reach: float) -> float:
+        """Return the angle (rad) between a ray and the normal of the wall it meets (nan: none)."""
+        t = self.rays(x, y, np.array([direction]), reach)
+        if not math.isfinite(t[0]):
+            return math.nan
+        e = int(self.last_edge[0])
+        ex, ey = self.b[e] - self.a[e]
+        along = abs(math.cos(direction) * ex + math.sin(direction) * ey) / \
+            max(math.hypot(ex, ey), 1e-12)
+        return math.asin(min(along, 1.0))
+
     def near_corner(self, x: float, y: float, direction: float, half_angle: float,
                     reach: float, rays: int = 21, margin: float = 0.15) -> bool:
         """Tell whether the cone's nearest return falls within ``margin`` of an edge's end."""
