@@ -1042,7 +1042,7 @@ class Executor:
                 not self.drive_on or self.outcome is not None:
             return False
         if self.block is not None and self.block['kind'] in ('homing', 'turn', 'goal',
-                                                             'stop_near_wall', 'door_edge'):
+                                                             'stop_near_wall'):
             return False
         p, u = self._turn_start[k]
         ahead = float(np.dot(np.subtract((self.belief.x, self.belief.y), p), u))
@@ -1153,13 +1153,15 @@ class Executor:
         look corrects the belief's place across the way and, one after another, its heading.
         Only while the robot drives on a stretch no look of the plan's is waiting on.
         """
+        # the cheap checks first: this runs on every counters message
         if not self.room_look_every or not self.drive_on or self.outcome is not None or \
                 self.block is None or \
-                self.block['kind'] not in ('travel', 'goal', 'position', 'wait') or \
-                not self._in_room():
+                self.block['kind'] not in ('travel', 'goal', 'position', 'wait'):
             return
         if self._room_looked_at is not None and \
                 encoder - self._room_looked_at < self.room_look_every:
+            return
+        if not self._in_room():
             return
         b, lim, walls = self.belief, self.lim, self.walls
         best = None
