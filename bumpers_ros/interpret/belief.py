@@ -43,6 +43,8 @@ class BeliefSettings:
     uncertain_longer: float = 0.25   # m a reading into a map part not placed may be longer
     nearer_gate: float = 0.6         # m a reading of a placed wall may be nearer than believed
     beta_max_steps: float = 4.0      # the wheel is never believed further off its counter
+    edge_angle: float = math.radians(3.0)   # a cone this much wider or narrower must agree
+    edge_jump: float = 0.1           # ... within this many metres, or the reading is ambiguous
 
 
 @dataclass
@@ -193,6 +195,9 @@ class Belief:
         if not math.isfinite(predicted) or predicted >= s.d_max - 0.05:
             self.rejected += 1
             return Correction(stamp, False, reading, predicted, 'no wall expected')
+        if self._at_cone_edge(walls, past, head, predicted):
+            self.rejected += 1
+            return Correction(stamp, False, reading, predicted, 'a wall end at the cone edge')
         H = np.zeros(4)
         for i, eps in ((0, 1e-3), (1, 1e-3), (2, 1e-3)):
             v = past.copy()
@@ -249,6 +254,27 @@ class Belief:
         self.history = [(t, v + shift) for t, v in self.history[-50:]]
         self.corrections += 1
         return Correction(stamp, True, reading, predicted)
+
+    def _at_cone_edge(self, walls: WallSet, v: np.ndarray, head: float,
+                      predicted: float) -> bool:
+        """Tell whether a jamb or corner lies just outside (or inside) the cone's edge.
+
+        The head's and the heading's errors turn the true cone a degree or two: a wall end
+        that lies at the believed cone's edge may be in the true one or not, and the reading
+        jumps by metres either way (a look past a jamb into a gap). Such a reading says
+        nothing reliable about the pose.
+        """
+        s = self.settings
+        if s.edge_angle <= 0:
+            return False
+        edge = walls.nearest_edge(v[0], v[1], v[2] + head, s.half_angle, s.d_max, s.rays)
+        for half in (s.half_angle + s.edge_angle, max(s.half_angle - s.edge_angle, 0.0)):
+            r = walls.fan(v[0], v[1], v[2] + head, half, s.d_max, s.rays)
+            # another wall's return, well apart: a slanted wall's return only slides along it
+            if not math.isfinite(r) or abs(r - predicted) > s.edge_jump and \
+                    walls.nearest_edge(v[0], v[1], v[2] + head, half, s.d_max, s.rays) != edge:
+                return True
+        return False
 
     def _nudged(self, walls: WallSet, name: str) -> WallSet:
         """Return ``walls`` with group ``name`` moved 5 cm further (kept while amounts hold)."""

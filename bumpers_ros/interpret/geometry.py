@@ -85,6 +85,12 @@ class WallSet:
         _, t, i = self._cone(x, y, direction, half_angle, reach, rays)
         return self.ids[int(self.last_edge[i])] if math.isfinite(t[i]) else None
 
+    def nearest_edge(self, x: float, y: float, direction: float, half_angle: float,
+                     reach: float, rays: int = 21) -> Optional[int]:
+        """Return the index of the edge of the cone's nearest return (None: no return)."""
+        _, t, i = self._cone(x, y, direction, half_angle, reach, rays)
+        return int(self.last_edge[i]) if math.isfinite(t[i]) else None
+
     def width_across(self, x: float, y: float, direction: float, reach: float) -> float:
         """Distance to the nearest wall straight along ``direction`` (inf beyond ``reach``)."""
         return float(self.rays(x, y, np.array([direction]), reach)[0])
