@@ -180,6 +180,10 @@ class Executor:
         self.door_edge_head = math.radians(70)  # the jamb look: 20 deg forward of abeam
         self._turn_start: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
         self._door_checked: set = set()     # the door segments checked
+        self.door_creep = 0.8           # m the jamb creep may go on past the turn's start
+        self.home_dwell = 0.4           # s of pulses on at the left stop: the switch closes
+        self.door_approach = 0.55       # m before the door's line the turn stops for its looks
+        self._door_approached: set = set()  # the doors whose approach was checked
         self.room_look_every = 0.2      # m between looks at the room's nearer side wall
         self._room_looked_at: Optional[float] = None
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
@@ -313,6 +317,8 @@ class Executor:
             return self.outcome
         if self._door_check_due():
             self._start_door_check()
+        elif self._door_approach_due():
+            self._start_door_approach()
         for _ in range(200):
             if self.block is not None and not self._blocked_done():
                 break
@@ -885,10 +891,15 @@ class Executor:
             p, u = self._turn_start[self.segment]
             bearing = math.atan2(u[1], u[0]) + _angle(a['head'])
             self._head(wrap(bearing - self.belief.yaw))
+            # after a long run the belief may be well ahead of the robot: creep on past the
+            # turn's start by its doubt along the way (3 sd, at most door_creep) if need be
+            P = self.belief.P[:2, :2]
+            sd = math.sqrt(max(float(u @ P @ u), 0.0))
+            extra = float(np.clip(3.0 * sd - 0.3, 0.0, self.door_creep))
             self.block = {'kind': 'door_edge', 'phase': 1, 'since': self.now,
                           'head': _angle(a['head']), 'bearing': bearing, 'p': p, 'u': u,
-                          'speed': self.speed, 'closed': None,
-                          'until': (self.encoder or 0.0) + self.door_lead + 0.5}
+                          'speed': self.speed, 'closed': None, 'extra': extra,
+                          'until': (self.encoder or 0.0) + self.door_lead + 0.5 + extra}
             self.speed = self.lim.speeds[0]
 
     def _blocked_done(self) -> bool:
@@ -930,11 +941,18 @@ class Executor:
                 return False
             if b['phase'] == 0:
                 if self.steer_counter >= self.lim.steer_limit - 1e-3:
-                    b['phase'] = 1
-                    self.belief.homed()
-                    self._steer(0.0)
+                    # the counter stops at the left stop before a wheel that lags it does: the
+                    # pulses go on until the limit switch closes; give them time to
+                    b['phase'], b['at_stop'] = 0.5, now
                 elif now - b['since'] > 5.0:
                     return True
+                return False
+            if b['phase'] == 0.5:
+                if now - b['at_stop'] < self.home_dwell:
+                    return False
+                b['phase'] = 1
+                self.belief.homed()
+                self._steer(0.0)
                 return False
             return abs(self.steer_counter) < 1e-3 or now - b['since'] > 8.0
         if kind == 'turn':
@@ -1088,6 +1106,92 @@ class Executor:
         self.log(f'door check at {self.position:.2f} m: home, look at '
                  f'{[round(math.degrees(n.args["head"])) for n in nodes if "head" in n.args]}')
 
+    def _door_approach_due(self) -> bool:
+        """Tell whether the turn into the door has come ``door_approach`` before its line."""
+        if not self.door_approach or not self.drive_on or self.outcome is not None or \
+                not self.segments:
+            return False
+        k = len(self.segments) - 2
+        if self.segment < k or k in self._door_approached or k not in self._door_checked:
+            return False
+        if self.block is not None and self.block['kind'] in ('homing', 'turn', 'goal',
+                                                             'stop_near_wall', 'door_edge'):
+            return False
+        door = self._door(k)
+        if door is None:
+            return False
+        centre, n = door
+        v = max(self.wheel_speed, 0.0)
+        coast = v * v / (2.0 * max(self._floor_deceleration(), 1e-3))
+        before = float(np.dot(centre - (self.belief.x, self.belief.y), n))
+        if before < 0.2:                # at the gap already: too late to look
+            self._door_approached.add(k)
+            return False
+        return before <= self.door_approach + coast
+
+    def _start_door_approach(self) -> None:
+        """Stop in the turn before the door's line, home, look at the door's wall (2.6.1).
+
+        The turn itself loses steering pulses and its wheel slips off its counter: 1.8 deg
+        at the wheel is some 3 deg of heading over the arc, and a few of them carry the body
+        onto a jamb. Stopped half a metre before the gap, the wheel is homed, and looks at
+        the door's wall either side of the gap give the heading and the distance to the gap
+        while there is still room to steer.
+        """
+        k = len(self.segments) - 2
+        self._door_approached.add(k)
+        looks = self._approach_looks(k)
+        saved = self.block if self.block is not None and \
+            self.block['kind'] in ('position', 'travel') else None
+        nodes = [Instruction('set_head', {'angle': h}) for h in looks[:1]]
+        nodes += [Instruction('stop'), Instruction('home_steering')]
+        nodes += [Instruction('measure_distance', {'head': h}) for h in looks]
+        nodes += [Instruction('steering_correction'), Instruction('set_drive', {'on': True})]
+        if saved is not None:
+            nodes.append(Instruction('resume', {'block': saved}))
+        self.block = None
+        self.stack.append(_Frame(nodes))
+        if self.door_doubt > 0 and looks:
+            self.belief.doubt_heading(self.door_doubt)
+        self.events.append({'kind': 'door_approach', 'position': self.position,
+                            'looks': [round(math.degrees(h), 1) for h in looks]})
+        self.log(f'door approach at {self.position:.2f} m: home, look at '
+                 f'{[round(math.degrees(h)) for h in looks]}')
+
+    def _approach_looks(self, k: int) -> List[float]:
+        """Return two looks at the door's wall from where the approach stops, apart.
+
+        From the belief's pose after the coast: bearings whose cone meets the door's wall
+        clear of its ends, one each side of the gap if the wall allows, else the two furthest
+        apart on one side.
+        """
+        door = self._door(k)
+        if door is None:
+            return []
+        b, lim = self.belief, self.lim
+        v = max(self.wheel_speed, 0.0)
+        coast = v * v / (2.0 * max(self._floor_deceleration(), 1e-3))
+        x, y = b.x + coast * math.cos(b.yaw), b.y + coast * math.sin(b.yaw)
+        centre, n = door
+        t = np.array([-n[1], n[0]])
+        sides: Dict[int, List[float]] = {-1: [], 1: []}
+        for deg in range(-150, 155, 5):
+            head = math.radians(deg)
+            d = b.yaw + head
+            r, hit = self.walls.fan_hit(x, y, d, lim.half_angle, 2.2, lim.rays)
+            if hit is None or not self._on_door_wall(door, x, y, d) or \
+                    b._at_cone_edge(self.walls, np.array([x, y, b.yaw, 0.0]), head, r):
+                continue
+            sides[1 if float(np.dot(np.subtract(hit, centre), t)) > 0 else -1].append(head)
+        if sides[-1] and sides[1]:
+            # the look of each side nearest square to the wall: the least grazing
+            return [max(sides[-1], key=lambda h: math.cos(b.yaw + h - math.atan2(n[1], n[0]))),
+                    max(sides[1], key=lambda h: math.cos(b.yaw + h - math.atan2(n[1], n[0])))]
+        one = sides[-1] or sides[1]
+        if len(one) >= 2 and abs(one[-1] - one[0]) >= math.radians(20):
+            return [one[0], one[-1]]
+        return one[:1]
+
     def _door_edge_step(self, b: Dict[str, Any]) -> bool:
         """Creep on, looking forward of abeam, until the near jamb: then place the belief.
 
@@ -1103,7 +1207,7 @@ class Executor:
             self._drive(True)
             b['phase'] = 2
         ahead = float(np.dot(np.subtract((self.belief.x, self.belief.y), b['p']), u))
-        done = (self.encoder or 0.0) >= b['until'] or ahead > 0.1   # the turn has begun
+        done = (self.encoder or 0.0) >= b['until'] or ahead > 0.1 + b['extra']
         if b['phase'] == 2 and not done:
             # the look keeps its bearing while the course bends toward the turn
             self._head(wrap(b['bearing'] - self.belief.yaw))
@@ -1121,10 +1225,11 @@ class Executor:
                 b['closed'] = value
             elif closed is not None:
                 past = self.belief.pose_at(b.get('stamp', now))
-                back = past[:2] - 0.6 * u
-                d = self._edge_offset(back, math.atan2(u[1], u[0]), b['head'], 1.2)
+                reach = 0.6 + b['extra']
+                back = past[:2] - reach * u
+                d = self._edge_offset(back, math.atan2(u[1], u[0]), b['head'], 2.0 * reach)
                 if d is not None:
-                    delta = d - 0.6         # the robot is this far on from where it believed
+                    delta = d - reach       # the robot is this far on from where it believed
                     self.belief.shift(delta * u[0], delta * u[1])
                     self._update_position()
                     self.events.append({'kind': 'door_jamb', 'moved': delta,
