@@ -181,6 +181,10 @@ class Executor:
         self._turn_start: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
         self._door_checked: set = set()     # the door segments checked
         self.door_creep = 0.8           # m the jamb creep may go on past the turn's start
+        self.idle_ping_every = 0.15     # m between pings where the head rests (0: none)
+        self._idle_at: Optional[float] = None
+        self._idle_t = -math.inf
+        self.passing_openings = True    # openings counted on the way place the belief too
         self.home_dwell = 0.4           # s of pulses on at the left stop: the switch closes
         self.door_approach = 0.55       # m before the door's line the turn stops for its looks
         self._door_approached: set = set()  # the doors whose approach was checked
@@ -218,6 +222,7 @@ class Executor:
                 encoder - self._corrected_at >= self.autocorrect:
             self._correct()
         self._room_look(encoder)
+        self._idle_ping(encoder)
         if not self.trace or math.hypot(self.trace[-1][0] - self.belief.x,
                                         self.trace[-1][1] - self.belief.y) > 0.05:
             self.trace.append((self.belief.x, self.belief.y, stamp))
@@ -554,6 +559,8 @@ class Executor:
                     bracketed = closed is not None and pos - closed < 0.6
                     edge = 0.5 * (closed + pos) if bracketed else pos - 0.25
                     w.first_open = (r.stamp, pos)
+                    if bracketed and w.count < int(u.get('n', 1)):
+                        self._anchor_passing_opening(u, closed, pos)
                     if w.count >= int(u.get('n', 1)):
                         w.seen = True
                         w.detail = {'position': edge, 'stamp': r.stamp, 'head': r.head,
@@ -773,6 +780,60 @@ class Executor:
                    for a in np.linspace(lo, hi, 21)):
                 return g
         return None
+
+    def _anchor_passing_opening(self, u: Dict[str, Any], closed: float, opened: float) -> None:
+        """An opening counted on the way to the awaited one: a landmark along the way (2.6.1).
+
+        Its edge lies between the last closed look and the first open one. Where the map has
+        one such edge near, on a part of the map that cannot lie elsewhere, the belief is off
+        along the way by at least the gap between that bracket and the map's edge: it moves by
+        that much, no more (the plan's looks are a few decimetres apart).
+        """
+        path = self.path
+        if path is None or not self.passing_openings or \
+                abs(wrap(self.belief.yaw - path.at(path.project(self.belief.x,
+                                                                 self.belief.y)[0])[2])) > \
+                math.radians(15):
+            return
+        side = u.get('side', 'left')
+        head = SIDE_HEAD.get(side, math.pi / 2)
+        limit = min(float(u.get('wall_distance', 2.0)) + float(u.get('depth', 0.5)),
+                    self.lim.d_max - 0.05)
+        s_now, off = path.project(self.belief.x, self.belief.y)
+        base = path.start
+        c, o = (closed - base) / self.path_scale, (opened - base) / self.path_scale
+        P = self.belief.P[:2, :2]
+        hd = path.at(s_now)[2]
+        t = np.array([math.cos(hd), math.sin(hd)])
+        gate = float(np.clip(3.0 * math.sqrt(max(float(t @ P @ t), 0.0)), 0.3, 1.0))
+        edges, was_open = [], None
+        for sv in np.arange(max(c - gate, 0.0), o + gate, 0.02):
+            x, y, h = path.at(sv)
+            x, y = x - off * math.sin(h), y + off * math.cos(h)
+            is_open = self.walls.fan(x, y, h + head, self.lim.half_angle, self.lim.d_max,
+                                     self.lim.rays) > limit
+            if is_open and was_open is False:
+                edges.append(float(sv))
+            was_open = is_open
+        if len(edges) != 1:
+            return                      # none, or more than one: which one is not known
+        nominal = edges[0]
+        x0, y0, h0 = path.at(nominal)
+        centre = (x0 + 1.0 * math.cos(h0 + head), y0 + 1.0 * math.sin(h0 + head))
+        if any(g.contains(centre) for g in self.map.uncertain):
+            return                      # a part that may lie elsewhere: no landmark
+        # the belief is off by e with c - nominal <= e <= o - nominal: the least such move
+        lo, hi = c - nominal, o - nominal
+        e = lo if lo > 0 else hi if hi < 0 else 0.0
+        if e == 0.0:
+            return
+        d = e * self.path_scale
+        self.belief.shift(-d * t[0], -d * t[1])
+        self._update_position()
+        self.events.append({'kind': 'opening_passed', 'side': side, 'moved': -d,
+                            'position': self.position})
+        self.log(f'opening {side} passed {e:+.2f} m from the map: belief moved {-d:+.2f} m '
+                 'along the way')
 
     def _nominal_open_start(self, path: Polyline, off: float, head: float, limit: float,
                             u: Dict[str, Any]) -> Optional[float]:
@@ -1282,6 +1343,29 @@ class Executor:
             return
         self._room_looked_at = encoder
         self._head(best[1])
+        self.robot.ping()
+
+    def _idle_ping(self, encoder: float) -> None:
+        """Ping where the head already points, every ``idle_ping_every`` m it rests.
+
+        Between the plan's looks the sonar is idle; a reading where the head rests costs no
+        head time, brackets an opening's edge more closely and keeps the belief on the wall.
+        Only where the map has a wall within reach there.
+        """
+        if not self.idle_ping_every or not self.drive_on or self.outcome is not None or \
+                self.block is None or \
+                self.block['kind'] not in ('travel', 'goal', 'position', 'wait'):
+            return
+        if self._idle_at is not None and encoder - self._idle_at < self.idle_ping_every:
+            return
+        if abs(self.head_counter - self.head_target) > math.radians(0.5) or \
+                self.now - self._idle_t < 0.3:
+            return
+        b, lim = self.belief, self.lim
+        if not self.walls.fan(b.x, b.y, b.yaw + self.head_counter, lim.half_angle, lim.d_max,
+                              lim.rays) < lim.d_max - 0.3:
+            return
+        self._idle_at, self._idle_t = encoder, self.now
         self.robot.ping()
 
     def _scan_ends_before_door(self) -> bool:
