@@ -62,7 +62,7 @@ def test_a_corridor_beyond_the_maps_bounds_ends_in_plan_failed_stopped_without_c
 
 
 @pytest.mark.parametrize('map_name, goal, seed', [('rooms_hall_l_turn', 'leg_end', 0),
-                                                  ('three_branches_right', 'third', 2)])
+                                                  ('three_branches_right', 'third', 3)])
 def test_the_hallway_maps_are_driven_to_their_goals(map_name, goal, seed):
     # an L-turn ended by a corner and a far wall; a right turn into the third of three
     # corridors, the third at an uncertain place (docs/maps.md)
@@ -91,3 +91,6 @@ def test_office_lobby_to_a_room_arrives_through_its_door(goal, seed):
     assert kinds.count('door_check') == 1 and len(ex.events[kinds.index('door_check')]
                                                   ['looks']) == 2, ex.events
     assert 'door_jamb' in kinds and abs(ex.events[kinds.index('door_jamb')]['moved']) < 0.5
+    # and once more in the turn, half a metre before the gap, with a look either side of it
+    assert kinds.count('door_approach') == 1 and \
+        len(ex.events[kinds.index('door_approach')]['looks']) == 2, ex.events

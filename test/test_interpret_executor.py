@@ -64,6 +64,26 @@ def test_the_belief_learns_a_wheel_out_of_step_from_the_45_degree_wall_readings(
     assert abs(dead.y - y) > 0.2               # the counters alone do not see it
 
 
+def test_a_reading_with_a_jamb_at_its_cone_edge_is_not_used():
+    # a gap in the north wall at x 8..10, a back wall behind it at y = 3.8. From (7.4, 2.0)
+    # a look at 48.5 deg meets the back wall, its cone's edge a degree clear of the jamb at
+    # (8, 3): with the head a degree off, the true cone reads the jamb 1 m nearer. The
+    # reading cannot tell the pose; a look along the plain wall, slanted, still is used
+    m = parse_map({'name': 'jamb', 'robot_start': [1.0, 1.0, 0.0],
+                   'walls': [{'id': 'south', 'points': [[0, 0], [20, 0]]},
+                             {'id': 'north_a', 'points': [[0, 3], [8, 3]]},
+                             {'id': 'north_b', 'points': [[10, 3], [20, 3]]},
+                             {'id': 'back', 'points': [[7, 3.8], [11, 3.8]]}]})
+    walls, head = WallSet(m), math.radians(48.5)
+    b = Belief.at(BeliefSettings(), 7.4, 2.0, 0.0)
+    assert 1.9 < b.predict_reading(walls, b.state, head) < 2.3
+    c = b.update(walls, 1.15, head, 0.0)
+    assert not c.used and c.reason == 'a wall end at the cone edge', c
+    plain = Belief.at(BeliefSettings(), 2.0, 2.0, 0.0)
+    r = walls.fan(2.0, 2.0, math.radians(60), PHI, 2.591)
+    assert plain.update(walls, r + 0.01, math.radians(60), 0.0).used
+
+
 class FakeRobot:
     def __init__(self):
         self.commands, self.pings = [], 0
@@ -358,3 +378,90 @@ def test_in_the_room_behind_the_door_the_robot_looks_at_its_nearer_side_wall():
         looks[name] = ex._room_looked_at
     # the west wall is on the left of a robot heading north into the room
     assert looks['wide'] is None and looks['narrow'] is not None
+
+
+def test_in_the_turn_into_the_door_the_robot_stops_again_and_looks_both_sides_of_the_gap():
+    # the turn loses pulses and the wheel slips: half a metre before the door's line the
+    # robot stops once more, homes, and looks at the door's wall left and right of the gap
+    ex, _, _ = _drive_through_door(DOOR, lambda ex: (0.0, 0.0))
+    assert ex.outcome is not None and ex.outcome.outcome == 'arrived', ex.outcome
+    kinds = [e['kind'] for e in ex.events]
+    assert kinds.count('door_approach') == 1 and \
+        kinds.index('door_check') < kinds.index('door_approach'), kinds
+    stop = ex.events[kinds.index('door_approach')]
+    assert 0.3 < stop['before'] < 0.75, stop        # door_approach 0.55 m, plus the coast
+    a, b = sorted(math.radians(h) for h in stop['looks'])
+    assert len(stop['looks']) == 2 and b - a > math.radians(60), stop
+    # the looks' cones meet the door's wall (y = 2) on both sides of the gap (x 9.5..10.5)
+    walls, lim, xs = WallSet(DOOR), ex.lim, []
+    x, y, yaw = stop['pose']
+    for h in (a, b):
+        _, hit = walls.fan_hit(x, y, yaw + h, lim.half_angle, 2.2, lim.rays)
+        assert hit is not None and abs(hit[1] - 2.0) < 0.05, (h, hit)
+        xs.append(hit[0])
+    assert min(xs) < 9.5 and max(xs) > 10.5, xs
+
+
+# a corridor along x whose north wall has two gaps: x 5..6.5 and x 8.5..10.5
+TWO_GAPS = parse_map({'name': 'two_gaps', 'robot_start': [1.0, 1.0, 0.0],
+                      'walls': [{'id': 'south', 'points': [[0, 0], [40, 0]]},
+                                {'id': 'north_a', 'points': [[0, 3], [5, 3]]},
+                                {'id': 'north_b', 'points': [[6.5, 3], [8.5, 3]]},
+                                {'id': 'north_c', 'points': [[10.5, 3], [40, 3]]}]})
+
+
+def test_an_opening_counted_on_the_way_places_the_belief_along_it():
+    # the encoder reads 0.4 m short. The loop awaits the second opening on the left; the
+    # first, where the map is sure of it, already moves the belief on by what its bracket
+    # of looks allows, so the awaited one finds little left to correct
+    until = {'event': 'opening', 'side': 'left', 'n': 2, 'window': [4.0, 10.0],
+             'wall_distance': 2.0, 'depth': 0.5}
+    truth, last = WallSet(TWO_GAPS), {}
+    for passing in (True, False):
+        robot, said = FakeRobot(), []
+        prog = _program(until)
+        prog.body.append(Instruction('fail', {'reason': 'stop here'}))
+        ex = Executor(prog, TWO_GAPS, robot, log=said.append)
+        ex.passing_openings = passing
+
+        def read(x):
+            # the truth: 0.4 m on from the belief, less what the belief was moved on by
+            x += 0.4 - sum(e['moved'] for e in ex.events if e['kind'] == 'opening_passed')
+            return truth.fan(x, 1.0, math.pi / 2, PHI, 2.591)
+        out = _run(ex, robot, read)
+        assert out.reason == 'stop here', out
+        passed = [e for e in ex.events if e['kind'] == 'opening_passed']
+        moved = [m for m in said if 'belief moved' in m and 'opening left seen' in m]
+        assert len(moved) == 1, said
+        last[passing] = float(moved[0].split('(')[1].split(',')[0])
+        if passing:
+            assert len(passed) == 1 and 0.25 < passed[0]['moved'] <= 0.45, passed
+        else:
+            assert not passed
+    # the awaited opening's own correction: about 0.4 m without, a bracket's worth with
+    assert 0.3 < last[False] < 0.55 and abs(last[True]) < 0.15, last
+
+
+def test_homing_pulses_on_at_the_stop_until_the_limit_switch_closes():
+    # the wheel lies 3 steps right of its counter: pulsing left, the counter reaches the
+    # left stop first. The wheel is in step only if the homing goes on pulsing there until
+    # the limit switch closes, not if it turns back the moment the counter reads the stop
+    from dataclasses import replace
+    from bumpers_ros.interpret import RobotLimits
+    from bumpers_ros.interpret.robot import run_simulation, SimulationRobot
+    from bumpers_ros.paths import config_path
+    from bumpers_ros.sim.model import robot_model
+    from bumpers_ros.sim.simulation import Simulation
+    from bumpers_ros.world.robot import load_robot
+    model = replace(robot_model(load_robot(config_path('robot.yaml'))),
+                    lost_step_probability=0.0)
+    off = {}
+    for dwell in (0.4, 0.0):
+        with Simulation(HALL, model, seed=0) as sim:
+            sim.steering.true += 3
+            prog = Program('g', [Instruction('home_steering')], ROUTE)
+            ex = Executor(prog, HALL, SimulationRobot(sim), RobotLimits.from_model(model))
+            ex.home_dwell = dwell
+            run_simulation(sim, ex, timeout=30.0)
+            off[dwell] = (sim.steering.true - sim.steering.counter, sim.steering.homings)
+    assert off[0.4] == (0, 1) and off[0.0][0] >= 2 and off[0.0][1] == 0, off

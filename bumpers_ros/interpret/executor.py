@@ -782,7 +782,7 @@ class Executor:
         return None
 
     def _anchor_passing_opening(self, u: Dict[str, Any], closed: float, opened: float) -> None:
-        """An opening counted on the way to the awaited one: a landmark along the way (2.6.1).
+        """Place the belief along the way by an opening counted before the awaited one (2.6.1).
 
         Its edge lies between the last closed look and the first open one. Where the map has
         one such edge near, on a part of the map that cannot lie elsewhere, the belief is off
@@ -790,10 +790,10 @@ class Executor:
         that much, no more (the plan's looks are a few decimetres apart).
         """
         path = self.path
-        if path is None or not self.passing_openings or \
-                abs(wrap(self.belief.yaw - path.at(path.project(self.belief.x,
-                                                                 self.belief.y)[0])[2])) > \
-                math.radians(15):
+        if path is None or not self.passing_openings:
+            return
+        along = path.at(path.project(self.belief.x, self.belief.y)[0])[2]
+        if abs(wrap(self.belief.yaw - along)) > math.radians(15):
             return
         side = u.get('side', 'left')
         head = SIDE_HEAD.get(side, math.pi / 2)
@@ -1175,7 +1175,7 @@ class Executor:
         k = len(self.segments) - 2
         if self.segment < k or k in self._door_approached or k not in self._door_checked:
             return False
-        if self.block is not None and self.block['kind'] in ('homing', 'turn', 'goal',
+        if self.block is not None and self.block['kind'] in ('homing', 'turn',
                                                              'stop_near_wall', 'door_edge'):
             return False
         door = self._door(k)
@@ -1202,8 +1202,10 @@ class Executor:
         k = len(self.segments) - 2
         self._door_approached.add(k)
         looks = self._approach_looks(k)
+        centre, n = self._door(k)
+        before = float(np.dot(centre - (self.belief.x, self.belief.y), n))
         saved = self.block if self.block is not None and \
-            self.block['kind'] in ('position', 'travel') else None
+            self.block['kind'] in ('position', 'travel', 'goal') else None
         nodes = [Instruction('set_head', {'angle': h}) for h in looks[:1]]
         nodes += [Instruction('stop'), Instruction('home_steering')]
         nodes += [Instruction('measure_distance', {'head': h}) for h in looks]
@@ -1215,6 +1217,9 @@ class Executor:
         if self.door_doubt > 0 and looks:
             self.belief.doubt_heading(self.door_doubt)
         self.events.append({'kind': 'door_approach', 'position': self.position,
+                            'before': round(before, 3),
+                            'pose': [round(self.belief.x, 3), round(self.belief.y, 3),
+                                     round(self.belief.yaw, 4)],
                             'looks': [round(math.degrees(h), 1) for h in looks]})
         self.log(f'door approach at {self.position:.2f} m: home, look at '
                  f'{[round(math.degrees(h)) for h in looks]}')
