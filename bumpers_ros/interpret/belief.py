@@ -195,7 +195,7 @@ class Belief:
         if not math.isfinite(predicted) or predicted >= s.d_max - 0.05:
             self.rejected += 1
             return Correction(stamp, False, reading, predicted, 'no wall expected')
-        if self._at_cone_edge(walls, past, head, predicted):
+        if self.at_cone_edge(walls, past, head, predicted):
             self.rejected += 1
             return Correction(stamp, False, reading, predicted, 'a wall end at the cone edge')
         H = np.zeros(4)
@@ -255,8 +255,8 @@ class Belief:
         self.corrections += 1
         return Correction(stamp, True, reading, predicted)
 
-    def _at_cone_edge(self, walls: WallSet, v: np.ndarray, head: float,
-                      predicted: float) -> bool:
+    def at_cone_edge(self, walls: WallSet, v: np.ndarray, head: float,
+                     predicted: float) -> bool:
         """Tell whether a jamb or corner lies just outside (or inside) the cone's edge.
 
         The head's and the heading's errors turn the true cone a degree or two: a wall end

@@ -1125,8 +1125,7 @@ class Executor:
             return False
         p, u = self._turn_start[k]
         ahead = float(np.dot(np.subtract((self.belief.x, self.belief.y), p), u))
-        v = max(self.wheel_speed, 0.0)
-        coast = v * v / (2.0 * max(self._floor_deceleration(), 1e-3))
+        coast = self._coast_ahead()
         if ahead > 0.2:                 # well past it (a landmark moved the course): no check
             self._door_checked.add(k)
             return False
@@ -1167,6 +1166,11 @@ class Executor:
         self.log(f'door check at {self.position:.2f} m: home, look at '
                  f'{[round(math.degrees(n.args["head"])) for n in nodes if "head" in n.args]}')
 
+    def _coast_ahead(self) -> float:
+        """Return how far the robot rolls if the drive goes off now (m, the floor's rate)."""
+        v = max(self.wheel_speed, 0.0)
+        return v * v / (2.0 * max(self._floor_deceleration(), 1e-3))
+
     def _door_approach_due(self) -> bool:
         """Tell whether the turn into the door has come ``door_approach`` before its line."""
         if not self.door_approach or not self.drive_on or self.outcome is not None or \
@@ -1182,8 +1186,7 @@ class Executor:
         if door is None:
             return False
         centre, n = door
-        v = max(self.wheel_speed, 0.0)
-        coast = v * v / (2.0 * max(self._floor_deceleration(), 1e-3))
+        coast = self._coast_ahead()
         before = float(np.dot(centre - (self.belief.x, self.belief.y), n))
         if before < 0.2:                # at the gap already: too late to look
             self._door_approached.add(k)
@@ -1235,8 +1238,7 @@ class Executor:
         if door is None:
             return []
         b, lim = self.belief, self.lim
-        v = max(self.wheel_speed, 0.0)
-        coast = v * v / (2.0 * max(self._floor_deceleration(), 1e-3))
+        coast = self._coast_ahead()
         x, y = b.x + coast * math.cos(b.yaw), b.y + coast * math.sin(b.yaw)
         centre, n = door
         t = np.array([-n[1], n[0]])
@@ -1246,7 +1248,7 @@ class Executor:
             d = b.yaw + head
             r, hit = self.walls.fan_hit(x, y, d, lim.half_angle, 2.2, lim.rays)
             if hit is None or not self._on_door_wall(door, x, y, d) or \
-                    b._at_cone_edge(self.walls, np.array([x, y, b.yaw, 0.0]), head, r):
+                    b.at_cone_edge(self.walls, np.array([x, y, b.yaw, 0.0]), head, r):
                 continue
             sides[1 if float(np.dot(np.subtract(hit, centre), t)) > 0 else -1].append(head)
         if sides[-1] and sides[1]:
