@@ -1143,28 +1143,38 @@ class Executor:
         """
         k = self.segment
         self._door_checked.add(k)
-        saved = self.block if self.block is not None and \
-            self.block['kind'] in ('position', 'travel') else None
         looks, edge = self._door_looks(k)
-        # the head swings to the first look while the robot coasts and the wheel homes
+        self._stop_and_look(looks, ('position', 'travel'),
+                            [Instruction('door_edge', {'head': edge})] if edge is not None
+                            else [])
+        self.events.append({'kind': 'door_check', 'position': self.position,
+                            'looks': [round(math.degrees(h), 1) for h in looks],
+                            'jamb_look': None if edge is None else round(math.degrees(edge), 1)})
+        heads = looks[:1] + looks + ([edge] if edge is not None else [])
+        self.log(f'door check at {self.position:.2f} m: home, look at '
+                 f'{[round(math.degrees(h)) for h in heads]}')
+
+    def _stop_and_look(self, looks: List[float], resumable: Tuple[str, ...],
+                       then: Sequence[Instruction] = (), doubt: bool = True) -> None:
+        """Cut the plan short: stop, home, widen the heading's doubt, look, then go on.
+
+        The head swings to the first look while the robot coasts and the wheel homes; after
+        the looks (and ``then``) the plan resumes at the block it was in, if of a
+        ``resumable`` kind (a look or scan cut short is dropped).
+        """
+        saved = self.block if self.block is not None and \
+            self.block['kind'] in resumable else None
         nodes = [Instruction('set_head', {'angle': h}) for h in looks[:1]]
         nodes += [Instruction('stop'), Instruction('home_steering')]
         nodes += [Instruction('measure_distance', {'head': h}) for h in looks]
-        nodes += [Instruction('steering_correction')]
-        if edge is not None:
-            nodes.append(Instruction('door_edge', {'head': edge}))
-        nodes.append(Instruction('set_drive', {'on': True}))
+        nodes += [Instruction('steering_correction'), *then,
+                  Instruction('set_drive', {'on': True})]
         if saved is not None:
             nodes.append(Instruction('resume', {'block': saved}))
         self.block = None
         self.stack.append(_Frame(nodes))
-        if self.door_doubt > 0:
+        if doubt and self.door_doubt > 0:
             self.belief.doubt_heading(self.door_doubt)
-        self.events.append({'kind': 'door_check', 'position': self.position,
-                            'looks': [round(math.degrees(h), 1) for h in looks],
-                            'jamb_look': None if edge is None else round(math.degrees(edge), 1)})
-        self.log(f'door check at {self.position:.2f} m: home, look at '
-                 f'{[round(math.degrees(n.args["head"])) for n in nodes if "head" in n.args]}')
 
     def _coast_ahead(self) -> float:
         """Return how far the robot rolls if the drive goes off now (m, the floor's rate)."""
@@ -1207,18 +1217,7 @@ class Executor:
         looks = self._approach_looks(k)
         centre, n = self._door(k)
         before = float(np.dot(centre - (self.belief.x, self.belief.y), n))
-        saved = self.block if self.block is not None and \
-            self.block['kind'] in ('position', 'travel', 'goal') else None
-        nodes = [Instruction('set_head', {'angle': h}) for h in looks[:1]]
-        nodes += [Instruction('stop'), Instruction('home_steering')]
-        nodes += [Instruction('measure_distance', {'head': h}) for h in looks]
-        nodes += [Instruction('steering_correction'), Instruction('set_drive', {'on': True})]
-        if saved is not None:
-            nodes.append(Instruction('resume', {'block': saved}))
-        self.block = None
-        self.stack.append(_Frame(nodes))
-        if self.door_doubt > 0 and looks:
-            self.belief.doubt_heading(self.door_doubt)
+        self._stop_and_look(looks, ('position', 'travel', 'goal'), doubt=bool(looks))
         self.events.append({'kind': 'door_approach', 'position': self.position,
                             'before': round(before, 3),
                             'pose': [round(self.belief.x, 3), round(self.belief.y, 3),
