@@ -465,3 +465,19 @@ def test_homing_pulses_on_at_the_stop_until_the_limit_switch_closes():
             run_simulation(sim, ex, timeout=30.0)
             off[dwell] = (sim.steering.true - sim.steering.counter, sim.steering.homings)
     assert off[0.4] == (0, 1) and off[0.0][0] >= 2 and off[0.0][1] == 0, off
+
+
+def test_the_executor_settings_a_user_tunes_are_checked_by_name():
+    from bumpers_ros.interpret.executor import check_tunables, TUNABLES
+    ex = Executor(_door_program(), DOOR, FakeRobot())
+    assert all(getattr(ex, name) == default for name, (default, _) in TUNABLES.items())
+    assert check_tunables({'door_lead': 1, 'door_check': False}) == {'door_lead': 1.0,
+                                                                    'door_check': False}
+    for values, words in (({'home_dwell': -0.1}, 'home_dwell: -0.1 must be a number >= 0'),
+                          ({'door_lead': float('nan')}, 'door_lead: nan must be'),
+                          ({'door_lead': 'far'}, "door_lead: 'far' must be a number"),
+                          ({'door_creep': True}, 'door_creep: True must be a number'),
+                          ({'door_check': 1}, 'door_check: 1 must be true or false'),
+                          ({'door_leed': 0.6}, 'door_leed: not a setting')):
+        with pytest.raises(ValueError, match=words.replace('(', r'\(')):
+            check_tunables(values)

@@ -187,3 +187,10 @@ def test_a_restarted_interpreter_does_not_drive_a_stale_latched_schedule(nodes, 
                                     for e in events), 20), nodes.output(interp)
     ros.call(Trigger, '/bumpers/cancel', Trigger.Request())
     assert ros.wait_for(lambda: _results(results, 'g-fresh'), 10)
+
+
+def test_a_bad_executor_parameter_stops_the_node_at_its_start_naming_it(nodes):
+    proc = nodes.start('robot_interpreter', map='second_left.yaml', home_dwell=-1.0)
+    proc.wait(20)
+    assert proc.returncode != 0
+    assert 'home_dwell: -1.0 must be a number >= 0' in nodes.output(proc), nodes.output(proc)

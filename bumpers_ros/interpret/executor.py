@@ -115,6 +115,44 @@ class _Watch:
     detail: Dict[str, Any] = field(default_factory=dict)
 
 
+# The executor's settings a user may tune (the robot_interpreter node's parameters of the same
+# names): name -> (default, what it is). Numbers are SI and must not be negative.
+TUNABLES: Dict[str, Tuple[Any, str]] = {
+    'goal_tolerance': (0.5, 'm the belief may be from the goal when the program ends'),
+    'autocorrect': (0.1, 'm between servo corrections while an op blocks (0: none)'),
+    'door_check': (True, 'stop where the turn into a door starts: home, look, find the jamb'),
+    'door_lead': (0.6, "m before the turn's start the door check stops"),
+    'door_creep': (0.8, "m the jamb creep may go on past the turn's start"),
+    'door_approach': (0.55, "m before the door's line the turn stops for its looks (0: none)"),
+    'home_dwell': (0.4, 's of pulses on at the left stop, for the limit switch to close'),
+    'idle_ping_every': (0.15, 'm between pings where the head rests (0: none)'),
+    'passing_openings': (True, 'openings counted on the way place the belief along it'),
+    'room_look_every': (0.2, "m between looks at the room's nearer side wall (0: none)"),
+}
+
+
+def check_tunables(values: Dict[str, Any]) -> Dict[str, Any]:
+    """Return ``values`` as the types of TUNABLES; raise ValueError naming a bad one."""
+    out = {}
+    for name, value in values.items():
+        if name not in TUNABLES:
+            raise ValueError(f'{name}: not a setting of the executor')
+        default = TUNABLES[name][0]
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ValueError(f'{name}: {value!r} must be true or false')
+            out[name] = value
+            continue
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f'{name}: {value!r} must be a number') from None
+        if isinstance(value, bool) or not math.isfinite(number) or number < 0:
+            raise ValueError(f'{name}: {value!r} must be a number >= 0')
+        out[name] = number
+    return out
+
+
 class Executor:
     """Run one :class:`Program` against a robot; feed it counters and readings, call tick()."""
 
@@ -167,32 +205,24 @@ class Executor:
         self.hits: List[Tuple[float, float]] = []               # sonar hits on the belief
         self.events: List[Dict[str, Any]] = []
         self.awaiting_reading = False
-        self.goal_tolerance = 0.5
+        for name, (default, _) in TUNABLES.items():     # the node's parameters may override
+            setattr(self, name, default)
         self._goal_closest = math.inf
         self.correct_in_3f = False
         self.turn_radius = 0.6         # m, fillet between two wall-following courses
         self._near_cache: Dict[int, set] = {}
         self._rounded: set = set()     # segments whose course is rounded onto the next one
         self.door_radius = 0.45        # m, the turn into a door (a 1 m gap leaves 0.27 m)
-        self.door_check = True          # stop where the turn into a door starts: home, look
         self.door_doubt = math.radians(8.0)     # heading sd the door check's looks start from
-        self.door_lead = 0.6            # m before the turn's start the door check stops
         self.door_edge_head = math.radians(70)  # the jamb look: 20 deg forward of abeam
         self._turn_start: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
         self._door_checked: set = set()     # the door segments checked
-        self.door_creep = 0.8           # m the jamb creep may go on past the turn's start
-        self.idle_ping_every = 0.15     # m between pings where the head rests (0: none)
         self._idle_at: Optional[float] = None
         self._idle_t = -math.inf
-        self.passing_openings = True    # openings counted on the way place the belief too
-        self.home_dwell = 0.4           # s of pulses on at the left stop: the switch closes
-        self.door_approach = 0.55       # m before the door's line the turn stops for its looks
         self._door_approached: set = set()  # the doors whose approach was checked
-        self.room_look_every = 0.2      # m between looks at the room's nearer side wall
         self._room_looked_at: Optional[float] = None
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
         self.path_scale = 1.0
-        self.autocorrect = 0.1        # m between servo corrections while an op blocks
         self._corrected_at = 0.0
         self.landmark_encoder = 0.0     # encoder reading when the last landmark was seen
         self.seen_events: set = set()   # the UNTIL events already seen (_event_key)

@@ -35,6 +35,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 from bumpers_ros.interpret import compile_schedule, CompileError, Executor, Reading, RobotLimits
+from bumpers_ros.interpret.executor import check_tunables, TUNABLES
 from bumpers_ros.nodes.common import (BumpersNode, LATCHED, run, SENSOR_QOS, set_yaw,
                                       StartupError)
 from bumpers_ros.payload import encode
@@ -88,11 +89,14 @@ class RobotInterpreter(BumpersNode):
     def __init__(self):
         super().__init__('robot_interpreter')
         self.declare_parameter('status_rate', 4.0)
-        self.declare_parameter('goal_tolerance', 0.5)
-        self.declare_parameter('autocorrect', 0.1)
+        for name, (default, _) in TUNABLES.items():
+            self.declare_parameter(name, default)
         try:
             self.map = load_map(self.map_file())
             self.limits = RobotLimits.from_model(robot_model(load_robot(self.robot_file())))
+            self.tunables()
+        except ValueError as exc:
+            raise StartupError(f'parameter {exc}') from None
         except (MapError, RobotConfigError) as exc:
             raise StartupError(str(exc)) from None
         self.cmd_pub = self.create_publisher(JointState, '/robot/cmd', 10)
@@ -178,12 +182,19 @@ class RobotInterpreter(BumpersNode):
             self._result(goal_id, 'plan_failed', f'malformed itinerary: {exc!r}',
                          remember=True)
             return
+        try:
+            tuned = self.tunables()
+        except ValueError as exc:       # a parameter set to a bad value since the start
+            self.event('error', 'program_refused', f'goal {goal_id}: parameter {exc}',
+                       goal_id=goal_id)
+            self._result(goal_id, 'plan_failed', f'parameter {exc}', remember=True)
+            return
         self.goal_id = goal_id
         self.lags.clear()
         ex = Executor(program, self.map, self.robot, self.limits,
                       log=lambda text: self.get_logger().info(text))
-        ex.goal_tolerance = float(self.get_parameter('goal_tolerance').value)
-        ex.autocorrect = float(self.get_parameter('autocorrect').value)
+        for name, value in tuned.items():
+            setattr(ex, name, value)
         self.executor_ = ex
         self.reported = 0               # the executor's events already on /bumpers/events
         self.program_pub.publish(String(data=encode(
@@ -191,6 +202,10 @@ class RobotInterpreter(BumpersNode):
             instructions=program.count())))
         self.event('info', 'program_started', f'goal {goal_id}: {program.count()} '
                    'instructions', goal_id=goal_id)
+
+    def tunables(self) -> Dict[str, Any]:
+        """Return the executor's settings from the node's parameters (ValueError: bad one)."""
+        return check_tunables({name: self.get_parameter(name).value for name in TUNABLES})
 
     # --- robot input --------------------------------------------------------------------
     def _on_joints(self, msg: JointState, info: dict) -> None:
