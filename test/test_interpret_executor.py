@@ -471,8 +471,8 @@ def test_the_executor_settings_a_user_tunes_are_checked_by_name():
     from bumpers_ros.interpret.executor import check_tunables, TUNABLES
     ex = Executor(_door_program(), DOOR, FakeRobot())
     assert all(getattr(ex, name) == default for name, (default, _) in TUNABLES.items())
-    assert check_tunables({'door_lead': 1, 'door_check': False}) == {'door_lead': 1.0,
-                                                                    'door_check': False}
+    tuned = check_tunables({'door_lead': 1, 'door_check': False})
+    assert tuned == {'door_lead': 1.0, 'door_check': False}
     for values, words in (({'home_dwell': -0.1}, 'home_dwell: -0.1 must be a number >= 0'),
                           ({'door_lead': float('nan')}, 'door_lead: nan must be'),
                           ({'door_lead': 'far'}, "door_lead: 'far' must be a number"),
