@@ -61,7 +61,7 @@ bench: $(BUILT) $(BENCH_DEPS)
 	  echo "== $$f"; $(PY) $$f $(ARGS) || exit 1; done
 
 lint: $(DEPS)
-	$(PY) -m flake8 bumpers_ros test setup.py launch
+	$(PY) -m flake8 bumpers_ros test launch setup.py tools
 
 clean:
 	rm -rf build install log
