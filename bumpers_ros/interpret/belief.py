@@ -267,12 +267,11 @@ class Belief:
         s = self.settings
         if s.edge_angle <= 0:
             return False
-        edge = walls.nearest_edge(v[0], v[1], v[2] + head, s.half_angle, s.d_max, s.rays)
+        _, edge = walls.fan_edge(v[0], v[1], v[2] + head, s.half_angle, s.d_max, s.rays)
         for half in (s.half_angle + s.edge_angle, max(s.half_angle - s.edge_angle, 0.0)):
-            r = walls.fan(v[0], v[1], v[2] + head, half, s.d_max, s.rays)
+            r, other = walls.fan_edge(v[0], v[1], v[2] + head, half, s.d_max, s.rays)
             # another wall's return, well apart: a slanted wall's return only slides along it
-            if not math.isfinite(r) or abs(r - predicted) > s.edge_jump and \
-                    walls.nearest_edge(v[0], v[1], v[2] + head, half, s.d_max, s.rays) != edge:
+            if not math.isfinite(r) or abs(r - predicted) > s.edge_jump and other != edge:
                 return True
         return False
 

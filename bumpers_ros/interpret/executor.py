@@ -822,29 +822,22 @@ class Executor:
         path = self.path
         if path is None or not self.passing_openings:
             return
-        along = path.at(path.project(self.belief.x, self.belief.y)[0])[2]
-        if abs(wrap(self.belief.yaw - along)) > math.radians(15):
+        s_now, off = path.project(self.belief.x, self.belief.y)
+        hd = path.at(s_now)[2]
+        if abs(wrap(self.belief.yaw - hd)) > math.radians(15):
             return
         side = u.get('side', 'left')
         head = SIDE_HEAD.get(side, math.pi / 2)
-        limit = min(float(u.get('wall_distance', 2.0)) + float(u.get('depth', 0.5)),
-                    self.lim.d_max - 0.05)
-        s_now, off = path.project(self.belief.x, self.belief.y)
+        limit = float(u.get('wall_distance', 2.0)) + float(u.get('depth', 0.5))
         base = path.start
         c, o = (closed - base) / self.path_scale, (opened - base) / self.path_scale
         P = self.belief.P[:2, :2]
-        hd = path.at(s_now)[2]
         t = np.array([math.cos(hd), math.sin(hd)])
         gate = float(np.clip(3.0 * math.sqrt(max(float(t @ P @ t), 0.0)), 0.3, 1.0))
-        edges, was_open = [], None
-        for sv in np.arange(max(c - gate, 0.0), o + gate, 0.02):
-            x, y, h = path.at(sv)
-            x, y = x - off * math.sin(h), y + off * math.cos(h)
-            is_open = self.walls.fan(x, y, h + head, self.lim.half_angle, self.lim.d_max,
-                                     self.lim.rays) > limit
-            if is_open and was_open is False:
-                edges.append(float(sv))
-            was_open = is_open
+        first = max(c - gate, 0.0)
+        # edges: where a closed look turns open (a stretch open from the first look is none)
+        edges = [r0 for r0, _ in self._open_runs(self.walls, path, off, head, limit, first,
+                                                 o + gate) if r0 > first]
         if len(edges) != 1:
             return                      # none, or more than one: which one is not known
         nominal = edges[0]
@@ -865,6 +858,28 @@ class Executor:
         self.log(f'opening {side} passed {e:+.2f} m from the map: belief moved {-d:+.2f} m '
                  'along the way')
 
+    def _open_runs(self, walls: WallSet, path: Polyline, off: float, head: float,
+                   limit: float, a: float, b: float) -> List[Tuple[float, float]]:
+        """Return the stretches of ``path`` from ``a`` to ``b`` where a look reads open.
+
+        The look at ``head`` from the path offset by ``off``, every 0.02 m, reads open beyond
+        ``limit`` (or nothing) on ``walls``; a stretch open at ``a`` starts at ``a``.
+        """
+        runs, start = [], None
+        for s in np.arange(a, b, 0.02):
+            x, y, hd = path.at(s)
+            x, y = x - off * math.sin(hd), y + off * math.cos(hd)
+            r = walls.fan(x, y, hd + head, self.lim.half_angle, self.lim.d_max, self.lim.rays)
+            is_open = r > min(limit, self.lim.d_max - 0.05)
+            if is_open and start is None:
+                start = float(s)
+            elif not is_open and start is not None:
+                runs.append((start, float(s)))
+                start = None
+        if start is not None:
+            runs.append((start, b))
+        return runs
+
     def _nominal_open_start(self, path: Polyline, off: float, head: float, limit: float,
                             u: Dict[str, Any]) -> Optional[float]:
         """Where, on the map, a look to the side from this offset first reads open."""
@@ -873,22 +888,8 @@ class Executor:
         a = (lo - base if lo is not None else 0.0) - 2.0
         b = (hi - base if hi is not None else path.length) + 2.0
         target = u.get('distance')
-        runs, start = [], None
-        for s in np.arange(max(a, 0.0), b, 0.02):
-            x, y, hd = path.at(s)
-            x, y = x - off * math.sin(hd), y + off * math.cos(hd)
-            r = self.walls.fan(x, y, hd + head, self.lim.half_angle, self.lim.d_max,
-                               self.lim.rays) if not self.amounts else \
-                self.nominal_walls.fan(x, y, hd + head, self.lim.half_angle,
-                                       self.lim.d_max, self.lim.rays)
-            is_open = r > min(limit, self.lim.d_max - 0.05)
-            if is_open and start is None:
-                start = s
-            elif not is_open and start is not None:
-                runs.append((start, s))
-                start = None
-        if start is not None:
-            runs.append((start, b))
+        walls = self.walls if not self.amounts else self.nominal_walls
+        runs = self._open_runs(walls, path, off, head, limit, max(a, 0.0), b)
         if not runs:
             return None
         ref = (float(target) - base) if target is not None else 0.5 * (a + b)

@@ -85,11 +85,13 @@ class WallSet:
         _, t, i = self._cone(x, y, direction, half_angle, reach, rays)
         return self.ids[int(self.last_edge[i])] if math.isfinite(t[i]) else None
 
-    def nearest_edge(self, x: float, y: float, direction: float, half_angle: float,
-                     reach: float, rays: int = 21) -> Optional[int]:
-        """Return the index of the edge of the cone's nearest return (None: no return)."""
+    def fan_edge(self, x: float, y: float, direction: float, half_angle: float,
+                 reach: float, rays: int = 21) -> Tuple[float, Optional[int]]:
+        """Return the cone's nearest return (m, inf if none) and the index of its edge."""
         _, t, i = self._cone(x, y, direction, half_angle, reach, rays)
-        return int(self.last_edge[i]) if math.isfinite(t[i]) else None
+        if not math.isfinite(t[i]):
+            return math.inf, None
+        return float(t[i]), int(self.last_edge[i])
 
     def width_across(self, x: float, y: float, direction: float, reach: float) -> float:
         """Distance to the nearest wall straight along ``direction`` (inf beyond ``reach``)."""
