@@ -1398,6 +1398,11 @@ class Executor:
         if abs(self.head_counter - self.head_target) > math.radians(0.5) or \
                 self.now - self._idle_t < 0.3:
             return
+        if any(f.watch is not None and f.watch.until.get('event') == 'far_wall'
+               for f in self.stack):
+            # the far wall ends the goal's stretch where the plan's looks find it: a ping
+            # between them would end it early, short of the goal
+            return
         b, lim = self.belief, self.lim
         if not self.walls.fan(b.x, b.y, b.yaw + self.head_counter, lim.half_angle, lim.d_max,
                               lim.rays) < lim.d_max - 0.3:
