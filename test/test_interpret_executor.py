@@ -34,6 +34,9 @@ def test_polyline_projection_and_look_ahead():
     assert p.project(11.0, 3.0)[0] == pytest.approx(13.0)
     assert p.at(12.0)[:2] == pytest.approx((10.0, 2.0))
     assert p.project(10.0, 8.0)[0] == pytest.approx(18.0)     # the end extends straight
+    # a belief moved back past the window's start projects to that start, not to s = 0
+    assert p.project(3.0, 0.1, 3.5, 6.0)[0] == pytest.approx(3.5)
+    assert p.project(12.0, 0.2, 3.5, 6.0)[0] == pytest.approx(6.0)
 
 
 def _drive(belief: Belief, readings: bool, beta_true: float, metres: float = 6.0):
@@ -246,6 +249,100 @@ def test_a_side_wall_met_at_a_slant_is_not_taken_for_the_far_wall():
         assert far_at - 2.59 - 0.1 < seen_at < far_at - 2.59 + 0.5, (side, seen_at)
 
 
+def test_a_far_wall_look_awaiting_confirmation_gets_its_second_look_when_due():
+    # the plan looks ahead only every metre; a look a slanted side wall could explain is
+    # confirmed by a ping 0.25 m on (the head is already there), not a metre later
+    until = {'event': 'far_wall', 'distance': 2.59, 'window': [8.0, 18.0]}
+    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 400), [],
+                every=1.0)
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}), loop,
+                         Instruction('fail', {'reason': 'seen'})],
+                   dict(ROUTE, start_pose=(2.0, 1.6, 0.0)))
+    robot = FakeRobot()
+    ex = Executor(prog, LONG, robot)
+    far_at = 16.0
+    out = _run(ex, robot, lambda x: far_at - x if far_at - x < 2.59 else math.inf,
+               seconds=200.0)
+    assert out.reason == 'seen', out
+    first = min(x for x in np.arange(1.0, 16.0, 1.0) + 1.0 if far_at - x < 2.59)
+    seen_at = 1.0 + ex.events[0]['position']
+    assert first + 0.2 < seen_at < first + 0.5, (first, seen_at)
+
+
+def test_a_far_wall_awaiting_its_confirming_look_is_taken_at_the_window_end():
+    # a look that a side wall at a slant could explain waits for a second one; when the
+    # window's end (+ margin) comes first, the map's bound says the wall is there
+    end = parse_map({'name': 'end', 'robot_start': [2.0, 1.6, 0.0],
+                     'walls': [{'id': 'south', 'points': [[1, 1], [19, 1]]},
+                               {'id': 'north', 'points': [[1, 5], [19, 5]]},
+                               {'id': 'far', 'points': [[19, 1], [19, 5]]}]})
+    until = {'event': 'far_wall', 'distance': 2.59, 'window': [8.0, 14.0], 'margin': 0.5}
+    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 400), [],
+                every=0.1)
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}), loop,
+                         Instruction('fail', {'reason': 'seen'})],
+                   dict(ROUTE, start_pose=(2.0, 1.6, 0.0)))
+    for read_at, seen in ((15.3, True), (14.0, False)):
+        robot = FakeRobot()
+        ex = Executor(prog, end, robot)
+        # one reading of 2.5 m (the far wall, or the south wall 0.6 m off at a slant)
+        out = _run(ex, robot, lambda x: 2.5 if read_at <= x < read_at + 0.1 else math.inf,
+                   seconds=200.0)
+        if seen:
+            assert out.reason == 'seen', out
+            e = ex.events[0]            # the route starts at x = 1; the range as driven on
+            assert 14.5 < e['position'] < 15.0, e
+            assert e['range'] == pytest.approx(2.5 - (e['position'] - (read_at - 1.0)), abs=0.1)
+        else:                           # read more than a metre before the window's end
+            assert out.outcome == 'plan_failed' and 'without far_wall' in out.reason, out
+
+
+def test_a_far_wall_the_map_is_sure_of_moves_the_belief_to_it():
+    # the belief runs 1 m ahead of the robot; the far wall (no uncertain group) is read at
+    # D_max's edge, where the filter takes no echo: the event moves the belief back
+    end = parse_map({'name': 'end', 'robot_start': [2.0, 2.5, 0.0],
+                     'walls': [{'id': 'south', 'points': [[1, 0], [19, 0]]},
+                               {'id': 'north', 'points': [[1, 5], [19, 5]]},
+                               {'id': 'far', 'points': [[19, 0], [19, 5]]}]})
+    seg = dict(ROUTE['segments'][0], length=15.0, max_length=16.0, wall_distance=2.5,
+               wall={'id': 'south', 'geometry': [[1, 0], [19, 0]]},
+               entry={'x': 2.0, 'y': 2.5, 'yaw': 0.0}, exit={'x': 17.0, 'y': 2.5, 'yaw': 0.0},
+               landmark={'kind': 'far_wall', 'wall': {'id': 'far',
+                                                      'geometry': [[19, 0], [19, 5]]}})
+    route = dict(ROUTE, segments=[seg], start_pose=(2.0, 2.5, 0.0), goal=(17.0, 2.5))
+    until = {'event': 'far_wall', 'distance': 2.59, 'window': [10.0, 18.0]}
+    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 400), [],
+                every=0.1)
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}), loop,
+                         Instruction('fail', {'reason': 'seen'})], route)
+    robot = FakeRobot()
+    ex = Executor(prog, end, robot)
+    out = _run(ex, robot, lambda x: 19.0 - (x - 1.0) if 2.545 <= 19.0 - (x - 1.0) < 2.59
+               else math.inf, seconds=200.0)
+    assert out.reason == 'seen', out
+    truth = 19.0 - ex.events[0]['range']            # where the robot was when it read it
+    assert abs(ex.belief.x - truth) < 0.3, (ex.belief.x, truth)
+
+
+def test_a_far_wall_not_placed_yet_does_not_move_the_belief():
+    # LONG's far wall lies anywhere in x 16.5..21.5: a reading of it says little about
+    # the robot until it is placed; a wall the map is sure of moves the belief as before
+    walls = WallSet(LONG)
+    b = Belief.at(BeliefSettings(), 17.0, 3.0, 0.0)
+    c = b.update(walls, 1.85, 0.0, 0.0)          # 0.15 m nearer than the nominal 2.0 m
+    assert abs(b.x - 17.0) < 0.02, (c, b.x)
+    placed = WallSet(LONG, {'length': 0.0})
+    b = Belief.at(BeliefSettings(), 17.0, 3.0, 0.0)
+    b.update(placed, 1.85, 0.0, 0.0, placement={'length': 0.02})
+    assert b.x - 17.0 > 0.05, b.x
+    b = Belief.at(BeliefSettings(), 10.0, 2.0, 0.0)
+    b.update(walls, 0.8, -math.pi / 2, 0.0)
+    assert 2.0 - b.y > 0.05, b.y
+
+
 def test_a_scan_starts_from_the_end_the_head_is_at():
     # after a look abeam the next scan starts there: its first look is the side wall's
     scan = Instruction('scan', {'from': -math.radians(18), 'to': -math.pi / 2,
@@ -440,6 +537,26 @@ def test_an_opening_counted_on_the_way_places_the_belief_along_it():
             assert not passed
     # the awaited opening's own correction: about 0.4 m without, a bracket's worth with
     assert 0.3 < last[False] < 0.55 and abs(last[True]) < 0.15, last
+
+
+def test_a_reading_that_moves_the_belief_back_short_of_the_goal_does_not_end_the_route():
+    # 0.4 m short, a wall reading moves the belief 5 cm back: the goal is still straight
+    # ahead, so the robot drives on; it ends once the goal falls behind, or when, passing
+    # it aside, the distance grows again
+    goal = dict(ROUTE, goal=(11.0, 1.0))
+
+    def ends(path):
+        ex = Executor(Program('g', [], goal), HALL, FakeRobot())
+        out = []
+        for x, y in path:
+            ex.belief = Belief.at(BeliefSettings(), x, y, 0.0)
+            out.append(ex._at_goal(0.15))
+        return out
+
+    assert ends([(10.6, 1.0), (10.55, 1.0), (10.65, 1.0), (10.8, 1.0)]) == [False] * 3 + [True]
+    assert ends([(10.6, 1.0), (10.55, 1.0), (11.2, 1.0)]) == [False, False, True]
+    # passing 0.4 m aside, the goal abeam: a growth of the distance is the closest approach
+    assert ends([(10.9, 1.4), (11.0, 1.4), (10.85, 1.4)]) == [False, False, True]
 
 
 def test_homing_pulses_on_at_the_stop_until_the_limit_switch_closes():

@@ -210,8 +210,14 @@ class Belief:
             else:
                 H[i] = (h - predicted) / eps
         R = (max(s.sonar_abs, s.sonar_rel * reading) ** 2 + s.sonar_model ** 2)
-        for name, sd in (placement or {}).items():
-            if sd > 0 and name in walls.amounts:
+        doubt = dict((placement or {}).items())
+        if uncertain:
+            # a group not placed yet may lie anywhere in its range: a reading of its walls is
+            # only as good as that (none, of a wall that moves across the beam)
+            doubt.update({g.name: (g.range[1] - g.range[0]) / math.sqrt(12.0)
+                          for g in walls.map.uncertain if g.name not in walls.amounts})
+        for name, sd in doubt.items():
+            if sd > 0 and any(g.name == name for g in walls.map.uncertain):
                 h = self.predict_reading(self._nudged(walls, name), past, head)
                 if math.isfinite(h):
                     R += (sd * (h - predicted) / 0.05) ** 2
@@ -281,8 +287,8 @@ class Belief:
         if key not in self._nudge:
             if len(self._nudge) > 8:
                 self._nudge.clear()
-            self._nudge[key] = (walls, WallSet(walls.map, {**walls.amounts,
-                                                           name: walls.amounts[name] + 0.05}))
+            self._nudge[key] = (walls, WallSet(walls.map, {
+                **walls.amounts, name: walls.amounts.get(name, 0.0) + 0.05}))
         return self._nudge[key][1]
 
     def shift(self, dx: float, dy: float) -> None:

@@ -228,6 +228,7 @@ class Executor:
         self.seen_events: set = set()   # the UNTIL events already seen (_event_key)
         self.wheel_speed = 0.0          # m/s the wheel is expected to turn (the drive model)
         self.coast_length = 0.0         # m the current coast is expected to run (uncounted)
+        self.odometer = 0.0             # m driven by the counters and the coasts (no landmarks)
         self._follow(0)
 
     # --- feedback from the robot -------------------------------------------------------
@@ -239,6 +240,7 @@ class Executor:
         if self.encoder is not None:
             coast = self._coast(stamp)
             var = self.lim.coast_spread ** 2 * coast * self.coast_length
+            self.odometer += encoder - self.encoder + coast
             self.belief.predict(encoder - self.encoder + coast, self.steer_counter, stamp,
                                 along_var=var)
         else:
@@ -549,6 +551,8 @@ class Executor:
             w.seen = self.position >= float(w.until.get('at', 0.0))
         elif ev == 'goal':
             w.seen = self._at_goal(float(w.until.get('distance', 0.0)))
+        elif ev == 'far_wall':
+            w.seen = self._unconfirmed_far_wall(w)
         elif ev == 'opening' and self._through_door():
             # steered into the map's door before a look abeam could see it: being in its
             # gap untouched is the door found
@@ -612,18 +616,37 @@ class Executor:
                 pos = self._position_at(r.stamp)
                 if self._slanted_side_wall(v, r.head, value):
                     # a wall across the way comes nearer as fast as the robot drives; a side
-                    # wall met at a slant does not: a second look, further on, must agree
+                    # wall met at a slant does not: a second look, further on, must agree. Driven
+                    # by the counters: a reading that moved the belief between them moved no wall
                     first = w.detail.get('candidate')
-                    if first is None or pos - first[0] < FAR_WALL_CONFIRM:
+                    if first is None or self.odometer - first[1] < FAR_WALL_CONFIRM:
                         if first is None:
-                            w.detail['candidate'] = (pos, value)
+                            w.detail['candidate'] = (value, self.odometer)
                         return
-                    moved = pos - first[0]
-                    if abs((first[1] - value) - moved) > 0.05 + 0.3 * moved:
-                        w.detail['candidate'] = (pos, value)
+                    moved = self.odometer - first[1]
+                    if abs((first[0] - value) - moved) > 0.05 + 0.3 * moved:
+                        w.detail['candidate'] = (value, self.odometer)
                         return
                 w.seen = True
                 w.detail = {'position': pos, 'range': value}
+
+    def _unconfirmed_far_wall(self, w: _Watch) -> bool:
+        """Take a far wall still awaiting its confirming look once its window is past.
+
+        The map bounds where the wall may be: past them it must be the wall that was read
+        (within the last metre), not a side wall met at a slant.
+        """
+        first = w.detail.get('candidate')
+        hi = _window(w.until)[1]
+        if first is None or hi is None or self.position <= hi + self._margin(w.until):
+            return False
+        moved = self.odometer - first[1]
+        if moved > 1.0:
+            return False
+        w.detail = {'position': self.position, 'range': max(first[0] - moved, 0.0)}
+        self.log(f'far wall at the end of its window, taken unconfirmed ({first[0]:.2f} m '
+                 f'{moved:.2f} m ago)')
+        return True
 
     def _slanted_side_wall(self, v, head: float, value: float) -> bool:
         """Tell whether a side wall could give a reading ahead of ``value``.
@@ -639,7 +662,10 @@ class Executor:
         seg = self.segments[self.segment] if self.segments else {}
         landmark = ((seg.get('landmark') or {}).get('wall') or {}).get('id')
         walls, lim = self._certain_walls, self.lim
-        for d in np.radians([-8.0, -4.0, 0.0, 4.0, 8.0]):
+        # met at a slant the range changes fast with the heading (0.5 m a degree at 2.5 m
+        # and 20 deg): a fine sweep over what the heading may be off by, at most 20 deg
+        reach = min(max(math.radians(10.0), 3.0 * self.belief.sd()[2]), math.radians(20.0))
+        for d in np.linspace(-reach, reach, 2 * int(math.ceil(reach / math.radians(1.0))) + 1):
             direction = v[2] + head + d
             r = walls.fan(v[0], v[1], direction, lim.half_angle, lim.d_max, lim.rays)
             if abs(r - value) < 0.2 and walls.hit_wall(v[0], v[1], direction, lim.half_angle,
@@ -766,7 +792,17 @@ class Executor:
         hit = (v[0] + reading * c, v[1] + reading * sn)
         group = self._group_at(hit)
         if group is None:
-            return          # a wall the map is sure of: the belief is what is off
+            # a wall the map is sure of: the belief is what is off, along the beam (a reading
+            # at D_max's edge is no echo to the filter, so the event moves it)
+            lim = self.lim
+            expected = self.walls.fan(v[0], v[1], direction, lim.half_angle, 2.0 * lim.d_max,
+                                      lim.rays)
+            delta = expected - reading
+            if math.isfinite(expected) and abs(delta) <= 1.0:
+                self.belief.shift(delta * c, delta * sn)
+                self._update_position()
+                self.log(f'wall ahead {-delta:+.2f} m from the belief: belief moved')
+            return
         # where the beam's line meets the group's walls as placed now (ahead or behind)
         best = None
         nominal = self.nominal_walls
@@ -1393,15 +1429,22 @@ class Executor:
                 self.block is None or \
                 self.block['kind'] not in ('travel', 'goal', 'position', 'wait'):
             return
-        if self._idle_at is not None and encoder - self._idle_at < self.idle_ping_every:
-            return
         if abs(self.head_counter - self.head_target) > math.radians(0.5) or \
                 self.now - self._idle_t < 0.3:
             return
-        if any(f.watch is not None and f.watch.until.get('event') == 'far_wall'
-               for f in self.stack):
+        far = [f.watch for f in self.stack
+               if f.watch is not None and f.watch.until.get('event') == 'far_wall']
+        if far:
             # the far wall ends the goal's stretch where the plan's looks find it: a ping
-            # between them would end it early, short of the goal
+            # between them would end it early, short of the goal; but a look that waits for
+            # its confirming one gets it as soon as it is due, not at the plan's next look
+            first = far[-1].detail.get('candidate')
+            if first is not None and abs(wrap(self.head_counter)) < math.radians(20) and \
+                    self.odometer - first[1] >= FAR_WALL_CONFIRM:
+                self._idle_t = self.now
+                self.robot.ping()
+            return
+        if self._idle_at is not None and encoder - self._idle_at < self.idle_ping_every:
             return
         b, lim = self.belief, self.lim
         if not self.walls.fan(b.x, b.y, b.yaw + self.head_counter, lim.half_angle, lim.d_max,
@@ -1734,12 +1777,15 @@ class Executor:
         d = math.hypot(self.belief.x - gx, self.belief.y - gy)
         if d <= max(distance, 0.0) + coast:
             return True
-        behind = abs(wrap(math.atan2(gy - self.belief.y, gx - self.belief.x)
-                          - self.belief.yaw)) > math.pi / 2
-        # closest approach passed: the goal fell behind, or the distance grows again
+        bearing = abs(wrap(math.atan2(gy - self.belief.y, gx - self.belief.x)
+                           - self.belief.yaw))
+        # closest approach passed: the goal fell behind, or the distance grows again while
+        # the goal lies well aside (with the goal ahead, a growth is a reading that moved the
+        # belief back: the robot drives on to it)
         closest = self._goal_closest
         self._goal_closest = min(closest, d)
-        return d < self.goal_tolerance and (behind or d > closest + 0.02)
+        passed = bearing > math.pi / 2 or d > closest + 0.02 and bearing > math.radians(45)
+        return d < self.goal_tolerance and passed
 
     def _finish(self, outcome: str, reason: str) -> None:
         if self.outcome is not None:

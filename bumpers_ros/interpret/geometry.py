@@ -169,7 +169,11 @@ class Polyline:
 
     def project(self, x: float, y: float, lo: float = -math.inf,
                 hi: float = math.inf) -> Tuple[float, float]:
-        """(arc length, signed offset left of the path) of the nearest point with s in [lo, hi]."""
+        """(arc length, signed offset left of the path) of the nearest point with s in [lo, hi].
+
+        A point whose nearest path point lies outside the window (a belief moved back further
+        than the window reaches) projects to the window's nearest end, not to the path's start.
+        """
         best = (math.inf, 0.0, 0.0)
         for k in range(len(self.lengths)):
             a, length = self.points[k], self.lengths[k]
@@ -178,10 +182,11 @@ class Polyline:
             d = (self.points[k + 1] - a) / length
             # the last piece extends past the end: positions keep growing beyond it
             top = math.inf if k == len(self.lengths) - 1 else length
-            t = float(np.clip((x - a[0]) * d[0] + (y - a[1]) * d[1], 0.0, top))
-            s = self.cum[k] + t
-            if s < lo - 1e-9 or s > hi + 1e-9:
+            t_lo, t_hi = max(0.0, lo - self.cum[k]), min(top, hi - self.cum[k])
+            if t_lo > t_hi + 1e-9:
                 continue
+            t = float(np.clip((x - a[0]) * d[0] + (y - a[1]) * d[1], t_lo, t_hi))
+            s = self.cum[k] + t
             px, py = a[0] + t * d[0], a[1] + t * d[1]
             dist = math.hypot(x - px, y - py)
             if dist < best[0]:

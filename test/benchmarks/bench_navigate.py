@@ -16,7 +16,9 @@ controllers drive the same world from the same start:
 
 A route is ``map:goal[:start]`` (start: a place; default the map's robot_start). Success: the
 program ended ``arrived`` (the baselines: stopped), within 0.5 m of the true goal, no
-collision.
+collision. Time is reported over (route / FAST) for the run (over the successes) and for the
+scheduler's itinerary (its ``finish.lower``): the second is what the plan allows before it is
+run, so the two tell the plan's share of the time from the executor's.
 
 Usage: ``make bench BENCH=navigate`` or
 ``.venv/bin/python test/benchmarks/bench_navigate.py [--seeds 50] [--routes second_left:lab]``.
@@ -57,7 +59,10 @@ def _world(route: str):
 
 
 def run_bumpers(route: str, seed: int):
-    """One closed-loop run of the real chain; (outcome, error m, sim s, wall s, route m)."""
+    """One closed-loop run of the real chain.
+
+    Returns (outcome, error m, sim s, wall s, route m, the itinerary's lower finish s).
+    """
     from interpret_fixtures import planned, run_itinerary
     map_file, goal, start = _spec(route)
     m, payload, doc = planned(map_file, goal, start)
@@ -68,7 +73,7 @@ def run_bumpers(route: str, seed: int):
     err = math.hypot(run.final_truth[0] - g.x, run.final_truth[1] - g.y)
     ok = run.outcome.outcome == 'arrived' and err <= 0.5 and run.collisions == 0
     return ('ok' if ok else ('collided' if run.collisions else run.outcome.outcome), err,
-            run.outcome.time, wall, payload['length'])
+            run.outcome.time, wall, payload['length'], float(doc['finish']['lower']))
 
 
 def run_dead_reckoning(route: str, seed: int):
@@ -109,7 +114,7 @@ def _stop_and_score(sim, goal, collided, route):
     g = sim.world.places[goal]
     err = math.hypot(p.x - g.x, p.y - g.y)
     return ('collided' if collided else ('ok' if err <= 0.5 else 'missed'), err, sim.time,
-            0.0, route['length'])
+            0.0, route['length'], math.nan)
 
 
 def run_wall_follower(route: str, seed: int):
@@ -170,7 +175,7 @@ def _job(args):
     try:
         return name, route, seed, RUNNERS[name](route, seed)
     except Exception as exc:            # a crash is a failure of that run, not of the bench
-        return name, route, seed, ('error: ' + str(exc)[:60], math.nan, 0.0, 0.0, 0.0)
+        return name, route, seed, ('error: ' + str(exc)[:60], math.nan, 0.0, 0.0, 0.0, math.nan)
 
 
 def main(argv=None) -> int:
@@ -208,8 +213,8 @@ def main(argv=None) -> int:
     print(f'\n{a.seeds} seeds per route, pure-Python simulator, {a.jobs} processes, '
           f'{time.time() - t0:.0f} s wall, load average {os.getloadavg()[0]:.1f}')
     print('| route | controller | success | collided | final error median m | '
-          'time / (route / FAST) median | sim RTF median |')
-    print('|---|---|---|---|---|---|---|')
+          'time / (route / FAST) median | planned / (route / FAST) | sim RTF median |')
+    print('|---|---|---|---|---|---|---|---|')
     for (mp, name), rows in sorted(results.items()):
         res = [r for _, r in rows]
         ok = [r for r in res if r[0] == 'ok']
@@ -217,9 +222,11 @@ def main(argv=None) -> int:
         errs = sorted(r[1] for r in res if math.isfinite(r[1]))
         ratio = sorted(r[2] / (r[4] / fast) for r in ok if r[4] > 0)
         rtf = sorted(r[2] / r[3] for r in ok if r[3] > 0)
+        # the itinerary's own lower finish time: what the plan allows, before it is run
+        plan = sorted(r[5] / (r[4] / fast) for r in res if r[4] > 0 and math.isfinite(r[5]))
         med = (lambda v: f'{v[len(v) // 2]:.2f}' if v else '-')
         print(f'| {mp} | {name} | {len(ok)}/{len(res)} ({100.0 * len(ok) / len(res):.0f} %) '
-              f'| {coll} | {med(errs)} | {med(ratio)} | {med(rtf) if rtf else "-"} |')
+              f'| {coll} | {med(errs)} | {med(ratio)} | {med(plan)} | {med(rtf)} |')
     return 0
 
 
