@@ -210,7 +210,7 @@ class Belief:
             else:
                 H[i] = (h - predicted) / eps
         R = (max(s.sonar_abs, s.sonar_rel * reading) ** 2 + s.sonar_model ** 2)
-        doubt = dict((placement or {}).items())
+        doubt = dict(placement or {})
         if uncertain:
             # a group not placed yet may lie anywhere in its range: a reading of its walls is
             # only as good as that (none, of a wall that moves across the beam)
