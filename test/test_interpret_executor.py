@@ -201,14 +201,19 @@ def test_a_loop_split_in_two_hands_over_and_its_event_is_not_awaited_twice():
     assert sum(m.startswith('enter loop') for m in log) == 2, log
 
 
+def _far_wall_program(until, route=ROUTE, times=(1, 400), every=0.1) -> Program:
+    """Drive on at 0.3 m/s looking ahead every ``every`` m until the far wall; then 'seen'."""
+    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, times, [],
+                every=every)
+    return Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}), loop,
+                         Instruction('fail', {'reason': 'seen'})], route)
+
+
 def test_spent_iterations_look_on_to_the_end_of_the_window():
     robot = FakeRobot()
     until = {'event': 'far_wall', 'distance': 1.5, 'window': [4.0, 6.0]}
-    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 2), [],
-                every=0.5)
-    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
-                         Instruction('set_drive', {'on': True}), loop,
-                         Instruction('fail', {'reason': 'seen'})], ROUTE)
+    prog = _far_wall_program(until, times=(1, 2), every=0.5)
     ex = Executor(prog, HALL, robot)
     # a wall ahead comes within 1.5 m only at x = 6.2 (5.2 m on): past the two iterations
     out = _run(ex, robot, lambda x: 1.0 if x > 6.2 else math.inf)
@@ -230,12 +235,7 @@ def test_a_side_wall_met_at_a_slant_is_not_taken_for_the_far_wall():
     # it gives an echo of it at 2.5 m that looks like the far wall; a wall across the way
     # comes nearer as the robot drives, the side wall does not
     until = {'event': 'far_wall', 'distance': 2.59, 'window': [8.0, 18.0]}
-    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 400), [],
-                every=0.1)
-    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
-                         Instruction('set_drive', {'on': True}), loop,
-                         Instruction('fail', {'reason': 'seen'})],
-                   dict(ROUTE, start_pose=(2.0, 1.6, 0.0)))
+    prog = _far_wall_program(until, dict(ROUTE, start_pose=(2.0, 1.6, 0.0)))
     for far_at, side in ((16.0, True), (16.0, False)):
         robot = FakeRobot()
         ex = Executor(prog, LONG, robot)
@@ -253,12 +253,7 @@ def test_a_far_wall_look_awaiting_confirmation_gets_its_second_look_when_due():
     # the plan looks ahead only every metre; a look a slanted side wall could explain is
     # confirmed by a ping 0.25 m on (the head is already there), not a metre later
     until = {'event': 'far_wall', 'distance': 2.59, 'window': [8.0, 18.0]}
-    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 400), [],
-                every=1.0)
-    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
-                         Instruction('set_drive', {'on': True}), loop,
-                         Instruction('fail', {'reason': 'seen'})],
-                   dict(ROUTE, start_pose=(2.0, 1.6, 0.0)))
+    prog = _far_wall_program(until, dict(ROUTE, start_pose=(2.0, 1.6, 0.0)), every=1.0)
     robot = FakeRobot()
     ex = Executor(prog, LONG, robot)
     far_at = 16.0
@@ -278,12 +273,7 @@ def test_a_far_wall_awaiting_its_confirming_look_is_taken_at_the_window_end():
                                {'id': 'north', 'points': [[1, 5], [19, 5]]},
                                {'id': 'far', 'points': [[19, 1], [19, 5]]}]})
     until = {'event': 'far_wall', 'distance': 2.59, 'window': [8.0, 14.0], 'margin': 0.5}
-    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 400), [],
-                every=0.1)
-    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
-                         Instruction('set_drive', {'on': True}), loop,
-                         Instruction('fail', {'reason': 'seen'})],
-                   dict(ROUTE, start_pose=(2.0, 1.6, 0.0)))
+    prog = _far_wall_program(until, dict(ROUTE, start_pose=(2.0, 1.6, 0.0)))
     for read_at, seen in ((15.3, True), (14.0, False)):
         robot = FakeRobot()
         ex = Executor(prog, end, robot)
@@ -313,11 +303,7 @@ def test_a_far_wall_the_map_is_sure_of_moves_the_belief_to_it():
                                                       'geometry': [[19, 0], [19, 5]]}})
     route = dict(ROUTE, segments=[seg], start_pose=(2.0, 2.5, 0.0), goal=(17.0, 2.5))
     until = {'event': 'far_wall', 'distance': 2.59, 'window': [10.0, 18.0]}
-    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (1, 400), [],
-                every=0.1)
-    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
-                         Instruction('set_drive', {'on': True}), loop,
-                         Instruction('fail', {'reason': 'seen'})], route)
+    prog = _far_wall_program(until, route)
     robot = FakeRobot()
     ex = Executor(prog, end, robot)
     out = _run(ex, robot, lambda x: 19.0 - (x - 1.0) if 2.545 <= 19.0 - (x - 1.0) < 2.59
