@@ -217,7 +217,7 @@ class Belief:
             doubt.update({g.name: (g.range[1] - g.range[0]) / math.sqrt(12.0)
                           for g in walls.map.uncertain if g.name not in walls.amounts})
         for name, sd in doubt.items():
-            if sd > 0 and any(g.name == name for g in walls.map.uncertain):
+            if sd > 0:
                 h = self.predict_reading(self._nudged(walls, name), past, head)
                 if math.isfinite(h):
                     R += (sd * (h - predicted) / 0.05) ** 2
