@@ -22,3 +22,5 @@ settings:
   goal_tolerance: 0.15      # m
   scan_step_deg: 10.0       # Figure 2.13 scan step
   min_spacing: 0.2          # m
+  across_gap_max: 2.5       # m: wall checks read the wall the looks read if its gaps meet the
+                            # cone over no more than this (width + 2 d tan(phi), d across)

@@ -156,6 +156,26 @@ def test_second_left_gets_figure_1_10_with_spacings_from_drift_and_width():
     assert tasks['s1-scan']['after'] == ['s0-turn']
 
 
+def test_wall_checks_read_the_wall_across_when_its_gaps_meet_the_cone_briefly():
+    # second_left: 1.9 m corridors in a wall 1.96 m across meet the cone over 2.59 m, more
+    # than across_gap_max: the checks stay abeam of the followed wall (Figure 1.14)
+    plans = instantiate(second_left(), LIBRARY, ROBOT)
+    p = spec_of(plans, 0)['parameters']
+    assert 1.9 + 2 * p['look_wall_distance'] * math.tan(math.radians(10.0)) > \
+        LIBRARY.settings['across_gap_max'] and not p['check_across']
+    assert by_name(plans)['s0-follow-wall']['requires'] == {'head': -1.5708}
+    # office lobby -> room_404: the corridor's openings 1.33 m across (2.37 m) and the
+    # doors 2.09 m across (1.64 m) are read by the checks where the looks go: no swings
+    plans = instantiate(route('office', 'lobby', 'room_404'), LIBRARY, ROBOT)
+    tasks = by_name(plans)
+    for k, follow, look in ((1, 's1-follow-wall', 's1-spot-corridor'),
+                            (3, 's3-follow', 's3-doors')):
+        p = spec_of(plans, k)['parameters']
+        assert p['check_across'] and p['landmark_side'] != p['side'], (k, p['across_gap'])
+        assert tasks[follow]['requires'] == tasks[look]['requires'], k
+        assert tasks[follow]['do']['side'] == p['landmark_side'], k
+
+
 def test_the_mirrored_hallway_follows_the_left_wall_and_turns_right():
     r = second_left()
     seg = r['segments'][0]

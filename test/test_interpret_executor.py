@@ -145,6 +145,29 @@ def test_a_loop_ends_on_its_opening_and_the_route_moves_with_it():
     assert ev and 5.7 < ev[0]['position'] < 6.6, ex.events     # x = 7: 6 m from the start
 
 
+def test_in_a_landmark_stretch_a_wall_not_followed_corrects_the_belief():
+    # a turn's 3F stretch: its scans read the walls beyond the corner, which no segment
+    # follows; here the north wall reads 1.7 m where the belief puts it 2.0 m away
+    follow = ROUTE['segments'][0]
+    route = dict(ROUTE, segments=[
+        dict(follow, length=2.0, max_length=2.0, exit={'x': 3.0, 'y': 1.0, 'yaw': 0.0},
+             landmark={'kind': 'region_change'}),
+        {'index': 1, 'feedback': 'track_landmark', 'type': '3F', 'start': 2.0, 'length': 10.0,
+         'max_length': 10.0, 'wall': None, 'entry': {'x': 3.0, 'y': 1.0, 'yaw': 0.0},
+         'exit': {'x': 13.0, 'y': 1.0, 'yaw': 0.0}, 'landmark': {'kind': 'goal'}}])
+    loop = Loop([Instruction('measure_distance', {'head': math.pi / 2})],
+                {'event': 'position', 'at': 9.0}, (0, 200), [], every=0.1)
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}),
+                         Instruction('follow', {'segment': 1}), loop,
+                         Instruction('fail', {'reason': 'stop here'})], route)
+    robot = FakeRobot()
+    ex = Executor(prog, HALL, robot)
+    out = _run(ex, robot, lambda x: 1.7)
+    assert out.reason == 'stop here', out
+    assert ex.segment == 1 and ex.belief.y > 1.15, (ex.segment, ex.belief.y)
+
+
 def test_a_window_passed_without_the_event_ends_in_the_contingency_and_plan_failed():
     robot = FakeRobot()
     until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [4.0, 6.0]}

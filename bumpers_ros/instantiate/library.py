@@ -27,6 +27,7 @@ SETTINGS = {           # name -> (default, low, high): SI plan settings (docs/in
     'goal_tolerance': (0.15, 0.01, 1.0),      # m
     'scan_step_deg': (10.0, 1.0, 90.0),       # head step of a landmark scan (Figure 2.13)
     'min_spacing': (0.2, 0.01, 5.0),          # m: observations never closer than this
+    'across_gap_max': (2.5, 0.0, 20.0),       # m: wall checks read the looks' wall up to this gap
 }
 
 

@@ -176,6 +176,12 @@ def plan_variables(route: Mapping, i: int, robot: Mapping[str, Any],
     look_spacing = max(settings['min_spacing'], min(
         [footprint_width(o, wall, wall_distance, look_wall, depth, robot['half_angle'])
          for o in expected] or [float(lm.get('width', d_max))]) - settings['look_margin'])
+    # the wall checks may read the wall across, where the looks go (no head swing between
+    # them), if the cone meets none of its gaps for long: gap width + the cone's footprint
+    across_gap = max([float(o.get('width', 0.0)) for o in expected] or [0.0]) + \
+        2.0 * look_wall * math.tan(robot['half_angle'])
+    check_across = lm_kind in ('opening', 'door') and lm_side != side and \
+        across_gap <= settings['across_gap_max']
     bearing = math.asin(min(1.0, lateral / d_max))      # Figure 2.13: first sight at D_max
     scan_sign = lm_sign if lm_kind in ('opening', 'door', 'corner') else sign
     a, b = seg['entry'], seg['exit']
@@ -239,6 +245,7 @@ def plan_variables(route: Mapping, i: int, robot: Mapping[str, Any],
                   'drift': dict(drift)},
         'opening_window': target['window'] if target else [start, start + hi_len],
         'look_wall_distance': look_wall,
+        'across_gap': across_gap, 'check_across': check_across,
         'course_yaw': course_yaw, 'course_distance': course_distance,
         'scan_from': scan_sign * bearing,
         'scan_to': scan_sign * math.pi / 2.0,

@@ -169,11 +169,9 @@ class Belief:
         return walls.fan(v[0], v[1], v[2] + head, s.half_angle, s.d_max, s.rays)
 
     def update(self, walls: WallSet, reading: float, head: float, stamp: float,
-               only: Optional[set] = None,
                placement: Optional[Dict[str, float]] = None) -> Correction:
         """Correct the belief with one wall echo read at ``stamp`` with the head at ``head``.
 
-        ``only``: wall ids a reading must return from to be used (None: any wall).
         ``placement``: sd (m) of the amount of each uncertain group the walls were placed by
         from a landmark seen: a reading of those walls is only as good as their placement.
         """
@@ -186,9 +184,6 @@ class Belief:
         uncertain = walls.fan_uncertain(past[0], past[1], past[2] + head, s.half_angle,
                                         s.d_max, s.rays)
         predicted = self.predict_reading(walls, past, head)
-        if only is not None and walls.hit_wall(past[0], past[1], past[2] + head, s.half_angle,
-                                               s.d_max, s.rays) not in only:
-            return Correction(stamp, False, reading, predicted, 'not a followed wall')
         if walls.near_corner(past[0], past[1], past[2] + head, s.half_angle, s.d_max, s.rays):
             self.rejected += 1
             return Correction(stamp, False, reading, predicted, 'a wall end')

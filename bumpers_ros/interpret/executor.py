@@ -208,9 +208,7 @@ class Executor:
         for name, (default, _) in TUNABLES.items():     # the node's parameters may override
             setattr(self, name, default)
         self._goal_closest = math.inf
-        self.correct_in_3f = False
         self.turn_radius = 0.6         # m, fillet between two wall-following courses
-        self._near_cache: Dict[int, set] = {}
         self._rounded: set = set()     # segments whose course is rounded onto the next one
         self.door_radius = 0.45        # m, the turn into a door (a 1 m gap leaves 0.27 m)
         self.door_doubt = math.radians(8.0)     # heading sd the door check's looks start from
@@ -304,22 +302,11 @@ class Executor:
             past = self.belief.pose_at(r.stamp)
             d = past[2] + r.head
             self.hits.append((past[0] + value * math.cos(d), past[1] + value * math.sin(d)))
-            seg = self.segments[self.segment] if self.segments else {}
-            # in a 3F stretch the cone meets corners and jambs from every side: hold the
-            # belief on the counters there; correct it where a wall is being followed
-            if seg.get('feedback', 'follow_wall') == 'follow_wall' or self.correct_in_3f or \
-                    self._in_room():
-                self.belief.update(self.walls, value, r.head, r.stamp,
-                                   placement=self.placement_sd)
-            else:
-                # only from the stretch's own wall and the walls followed just before and after
-                near = self._near_walls(self.segment)
-                if near:
-                    self.belief.update(self.walls, value, r.head, r.stamp, only=near,
-                                       placement=self.placement_sd)
-                else:       # a route that is one landmark stretch: every wall is a landmark
-                    self.belief.update(self.walls, value, r.head, r.stamp,
-                                       placement=self.placement_sd)
+            # every echo, in a turn's 3F stretch too: there the scans read the walls beyond
+            # the corner (the hallway's past a corridor's mouth), the only ones that show a
+            # heading the turn's lost pulses have changed; wall ends and cone edges the
+            # filter leaves out itself
+            self.belief.update(self.walls, value, r.head, r.stamp, placement=self.placement_sd)
             self._update_position()
         for frame in self.stack:
             if frame.watch is not None and not frame.watch.seen:
@@ -1658,28 +1645,6 @@ class Executor:
         centre, n = door
         return [tuple(centre - 1.0 * n), tuple(centre + 0.6 * n)]
 
-    def _near_walls(self, k: int) -> set:
-        """Return the walls a 3F stretch's readings may correct from (the followed ones).
-
-        The stretch's own wall and those followed just before and after it; of a narrow 1F
-        corridor, both of its walls (the sonar cannot tell them apart, 2.3).
-        """
-        if k not in self._near_cache:
-            near = set()
-            for j in (k - 1, k, k + 1):
-                if not 0 <= j < len(self.segments):
-                    continue
-                seg = self.segments[j]
-                near.add(_wall_id(seg))
-                pts = _wall_path(seg)
-                if pts and seg.get('type') == '1F':
-                    mx, my, hd, side = _across(pts, seg)
-                    near.add(self.nominal_walls.hit_wall(mx, my, hd + side * math.pi / 2,
-                                                         math.radians(2.0), 2 * self.lim.d_max,
-                                                         3))
-            self._near_cache[k] = near - {None}
-        return self._near_cache[k]
-
     def _course(self, k: int) -> List[Tuple[float, float]]:
         """Return the path to steer along in segment ``k`` (2.6.1's activities).
 
@@ -1878,11 +1843,6 @@ def _fillet(a: List[Tuple[float, float]], b: List[Tuple[float, float]],
         out.append(tuple(q))
     out.append(tuple(b0) if float(np.dot(b0 - p1, ub)) > 0.05 else tuple(p1 + ub * 0.5))
     return out
-
-
-def _wall_id(seg: Dict[str, Any]) -> Optional[str]:
-    w = seg.get('wall')
-    return w.get('id') if isinstance(w, dict) else (w if isinstance(w, str) else None)
 
 
 def _angle(v) -> float:

@@ -3,6 +3,8 @@
 #   plan-follow-right-wall  (loop every-4-feet look-right measure-distance steering-correction)
 #       -> follow-wall: a wall check each time the drift may have reached a quarter of the
 #          region's width (Figure 2.16 bound at the speed driven), head abeam as Figure 1.14;
+#          abeam of the wall across, where the looks go, when its gaps meet the cone only
+#          briefly (check_across): the head then never swings between checks and looks;
 #   plan-spot-corridor      (loop every-12-feet look-left (if (at corridor) stop))
 #       -> spot-corridor: a look to the other side every stretch over which the sonar cone
 #          reads the corridor open (its width less the cone's footprint at the wall across,
@@ -18,12 +20,12 @@
 # Sides come from the route: the mirrored hallway follows the left wall and turns right.
 index: traverse-1f-to-3f-region
 name: follow-wall-to-nth-opening
-parameters: [region, side, wall, wall_abeam, look_angle, landmark_kind, landmark_side,
-             landmark_n, expected, opening_window, look_wall_distance, opening_depth, gaps,
-             turn_angle, turn_yaw, next_segment, look_spacing, ping_time, robot, drift_budget,
-             dl]
+parameters: [region, side, wall, wall_abeam, look_angle, check_across, landmark_kind,
+             landmark_side, landmark_n, expected, opening_window, look_wall_distance,
+             opening_depth, gaps, turn_angle, turn_yaw, next_segment, look_spacing, ping_time,
+             robot, drift_budget, dl]
 monitors:
-  dist_to_wall: SONAR(wall_abeam)
+  dist_to_wall: SONAR(check_angle)
   corridors_seen: OPENINGS(landmark_side, look_wall_distance, opening_depth, opening_window)
 declarations:
   drift_allowed: region['width'] / 4.0
@@ -35,10 +37,12 @@ declarations:
     max(1, floor(look_spacing / check_every)) * check_every
     if check_every <= look_spacing else check_every / ceil(check_every / look_spacing)
   hold_dist: region['wall_distance']
+  check_angle: look_angle if check_across else wall_abeam
+  check_side: landmark_side if check_across else side
   first_from: opening_window[0] if landmark_n == 1 else expected[0]['window'][0]
 constraints:
   - {true: landmark_kind == 'opening'}
-  - {state_requirement: follow-wall-s1, test: STATE('sensor') == wall_abeam}
+  - {state_requirement: follow-wall-s1, test: STATE('sensor') == check_angle}
   - {state_requirement: spot-corridor-s1, test: STATE('sensor') == look_angle}
   - {state_requirement: spot-corridor, test: STATE('position') >= first_from}
   - {if_scheduled: spot-corridor, then: {make_finished: [follow-wall]}}
@@ -46,7 +50,7 @@ constraints:
   - {deadline: turn, at: dl}
 resources:
   - [position, '*varied*', overall]
-  - [sensor, wall_abeam, discontinuous]
+  - [sensor, check_angle, discontinuous]
   - [sensor, look_angle, discontinuous]
   - [drive, "'on'", discontinuous]
 schema:
@@ -56,8 +60,8 @@ schema:
       - step: follow-wall-s1
         action: make_steering_correction(measure_distance(EVALUATE(dist_to_wall)))
         duration: ping_time
-        do: {op: wall-check, side: side, angle: wall_abeam, distance: hold_dist, wall: wall,
-             gaps: gaps}
+        do: {op: wall-check, side: check_side, angle: check_angle, distance: hold_dist,
+             wall: wall, gaps: gaps}
   - repeat: spot-corridor
     parts:
       - when: {change: [position, look_every]}

@@ -54,13 +54,14 @@ specs:
 
   - index: traverse-1f-to-3f-region
     name: follow-wall-to-nth-door
-    description: follow the wall, count the doors on the landmark side, turn into the n-th
+    description: follow the wall, count the doors on the landmark side, turn into the n-th;
+      the wall checks read the wall of the doors abeam when check_across (no head swings)
     parameters: [region, landmark_kind, landmark_side, landmark_n, side, wall, wall_angle,
-                 look_angle, gaps, expected, opening_window, look_wall_distance,
+                 look_angle, check_across, gaps, expected, opening_window, look_wall_distance,
                  opening_depth, look_spacing, turn_angle, turn_yaw, next_segment, ping_time,
                  robot, drift_budget, dl]
     monitors:
-      dist_to_wall: SONAR(wall_angle)
+      dist_to_wall: SONAR(check_angle)
       doors_seen: OPENINGS(landmark_side, look_wall_distance, opening_depth, opening_window)
     declarations:
       drift_allowed: region['width'] / 4.0
@@ -69,10 +70,12 @@ specs:
         max(1, floor(look_spacing / check_every)) * check_every
         if check_every <= look_spacing else check_every / ceil(check_every / look_spacing)
       hold_dist: region['wall_distance']
+      check_angle: look_angle if check_across else wall_angle
+      check_side: landmark_side if check_across else side
       first_from: expected[0]['window'][0]
     constraints:
       - {true: landmark_kind == 'door'}
-      - {state_requirement: follow-s1, test: STATE('sensor') == wall_angle}
+      - {state_requirement: follow-s1, test: STATE('sensor') == check_angle}
       - {state_requirement: doors-s1, test: STATE('sensor') == look_angle}
       - {state_requirement: doors, test: STATE('position') >= first_from}
       - {if_scheduled: doors, then: {make_finished: [follow]}}
@@ -84,7 +87,7 @@ specs:
           - when: {change: [lateral_drift, drift_allowed]}
           - step: follow-s1
             duration: ping_time
-            do: {op: wall-check, side: side, angle: wall_angle, distance: hold_dist,
+            do: {op: wall-check, side: check_side, angle: check_angle, distance: hold_dist,
                  wall: wall, gaps: gaps}
       - repeat: doors
         parts:
