@@ -549,9 +549,9 @@ def test_an_opening_counted_on_the_way_places_the_belief_along_it():
 
 
 def test_a_reading_that_moves_the_belief_back_short_of_the_goal_does_not_end_the_route():
-    # 0.4 m short, a wall reading moves the belief 5 cm back: the goal is still straight
-    # ahead, so the robot drives on; it ends once the goal falls behind, or when, passing
-    # it aside, the distance grows again
+    # 0.4 m short, a wall reading moves the belief 5 cm back: the goal is still ahead (or
+    # well aside), so the robot drives on; it ends once the goal is abeam or behind, or when
+    # the distance grows by more than a reading moves the belief (circling it)
     goal = dict(ROUTE, goal=(11.0, 1.0))
 
     def ends(path):
@@ -564,8 +564,12 @@ def test_a_reading_that_moves_the_belief_back_short_of_the_goal_does_not_end_the
 
     assert ends([(10.6, 1.0), (10.55, 1.0), (10.65, 1.0), (10.8, 1.0)]) == [False] * 3 + [True]
     assert ends([(10.6, 1.0), (10.55, 1.0), (11.2, 1.0)]) == [False, False, True]
-    # passing 0.4 m aside, the goal abeam: a growth of the distance is the closest approach
-    assert ends([(10.9, 1.4), (11.0, 1.4), (10.85, 1.4)]) == [False, False, True]
+    # passing 0.4 m aside: the goal abeam is the closest approach
+    assert ends([(10.8, 1.4), (10.9, 1.4), (11.0, 1.4)]) == [False, False, True]
+    # the goal 70 deg aside, a reading moves the belief 5 cm back: not passed (the distance
+    # grows driving only once the goal is behind); 0.15 m further off, it is
+    assert ends([(10.9, 1.4), (10.85, 1.4)]) == [False, False]
+    assert ends([(10.7, 1.1), (10.75, 1.4)]) == [False, True]
 
 
 def test_homing_pulses_on_at_the_stop_until_the_limit_switch_closes():

@@ -20,7 +20,7 @@ from bumpers_ros.sim.tricycle import advance, TricyclePose, wrap
 
 @dataclass
 class BeliefSettings:
-    """Noise figures of the filter (SI units; config/interpreter.yaml)."""
+    """Noise figures of the filter (SI units; the executor fills in the robot's own figures)."""
 
     wheelbase: float = 0.25
     half_angle: float = math.radians(10.0)

@@ -1744,12 +1744,14 @@ class Executor:
             return True
         bearing = abs(wrap(math.atan2(gy - self.belief.y, gx - self.belief.x)
                            - self.belief.yaw))
-        # closest approach passed: the goal fell behind, or the distance grows again while
-        # the goal lies well aside (with the goal ahead, a growth is a reading that moved the
-        # belief back: the robot drives on to it)
+        # closest approach passed: the goal fell behind (driving, the distance grows only
+        # then), or it grew by more than a reading moves the belief while the goal lies well
+        # aside (circling a goal inside the turning circle); a smaller growth with the goal
+        # ahead is a reading that moved the belief back: the robot drives on to it
         closest = self._goal_closest
         self._goal_closest = min(closest, d)
-        passed = bearing > math.pi / 2 or d > closest + 0.02 and bearing > math.radians(45)
+        passed = bearing >= math.pi / 2 or d > closest + 0.15 and \
+            bearing > math.radians(45)
         return d < self.goal_tolerance and passed
 
     def _finish(self, outcome: str, reason: str) -> None:
