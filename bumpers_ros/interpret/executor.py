@@ -27,6 +27,7 @@ from bumpers_ros.world.map import Map
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
 EXTENSION_STEP = 0.15       # m between the looks of a loop that runs on to its window's end
 FAR_WALL_CONFIRM = 0.25     # m driven between the two looks that must both see a far wall
+GOAL_REGAIN = 0.15          # m the goal's distance may grow by a reading before it is passed
 
 
 class RobotInterface(Protocol):
@@ -1750,7 +1751,7 @@ class Executor:
         # ahead is a reading that moved the belief back: the robot drives on to it
         closest = self._goal_closest
         self._goal_closest = min(closest, d)
-        passed = bearing >= math.pi / 2 or d > closest + 0.15 and \
+        passed = bearing >= math.pi / 2 or d > closest + GOAL_REGAIN and \
             bearing > math.radians(45)
         return d < self.goal_tolerance and passed
 
