@@ -28,16 +28,18 @@ RIGHT45, LEFT90 = -math.pi / 4, math.pi / 2
 
 
 def run_itinerary(m, route, doc, seed: int, amounts=None, world=None, timeout: float = 900,
-                  start=None):
+                  start=None, timing=None):
     """Compile an itinerary and run it on the pure simulator: (run, executor, true world).
 
-    ``start`` is a place name or Pose2D of the true world (default: the map's robot_start).
+    ``start`` is a place name or Pose2D of the true world (default: the map's robot_start);
+    ``timing``: a ControlTiming, to run at the simulator node's timing.
     """
     model = robot_model(load_robot('config/robot.yaml'))
     prog = compile_schedule(doc, route)
     with Simulation(world or m, model, seed=seed, amounts=amounts or {}, start=start) as sim:
-        ex = Executor(prog, m, SimulationRobot(sim), RobotLimits.from_model(model))
-        return run_simulation(sim, ex, timeout=timeout), ex, sim.world
+        robot = SimulationRobot(sim, queued=timing is not None)
+        ex = Executor(prog, m, robot, RobotLimits.from_model(model))
+        return run_simulation(sim, ex, timeout=timeout, timing=timing), ex, sim.world
 
 
 def assert_arrived(run, world, goal: str, within: float = 0.5) -> None:

@@ -32,6 +32,21 @@ def test_second_left_reaches_the_lab_with_the_schedulers_itinerary(seed, amount)
     assert_turned_where_the_corridor_is(ex, 'second_corridor', amount)
 
 
+def test_at_the_simulator_nodes_timing_the_robot_still_reaches_the_room():
+    # over DDS at RTF 10 the commands take effect once a 0.04 s tick and the counters come
+    # every other tick (20 Hz, at most once a tick): the same world is another run, which
+    # must arrive too. This one touched wall_h0034 on the way while the filter left out
+    # every look that read nothing where the map has a wall in reach
+    from bumpers_ros.interpret.robot import ControlTiming
+    m, route, doc = planned('maps/office.yaml', 'room_404', 'lobby')
+    run, ex, world = run_itinerary(m, route, doc, 24, timeout=1200, start='lobby',
+                                   timing=ControlTiming(0.04, 20.0))
+    assert_arrived(run, world, 'room_404')
+    stamps = [t for t, _ in ex.belief.history[-50:]]
+    gaps = {round(b - a, 2) for a, b in zip(stamps, stamps[1:]) if b > a}
+    assert gaps == {0.08}, gaps
+
+
 def test_hall_132_stops_before_the_far_wall_with_the_schedulers_itinerary():
     run, ex, world = drive('maps/hall_132.yaml', 'end', 4)
     far = [w for w in world.walls if w.id == 'far_wall'][0].points[0][0]

@@ -87,6 +87,53 @@ def test_a_reading_with_a_jamb_at_its_cone_edge_is_not_used():
     assert plain.update(walls, r + 0.01, math.radians(60), 0.0).used
 
 
+def test_no_echo_where_the_map_has_a_wall_in_reach_moves_the_belief_out_of_reach():
+    # HALL's south wall 2.1 m below the belief (sd 0.2 m): a look straight at it reads
+    # nothing, so the wall is beyond D_max (2.591 m): the belief moves away from it
+    walls = WallSet(HALL)
+    b = Belief.at(BeliefSettings(), 5.0, 2.1, 0.0, sd_xy=0.2)
+    c = b.update(walls, math.inf, -math.pi / 2, 0.0)
+    assert c.used and c.reason == 'no echo: beyond D_max', c
+    assert b.y > 2.4 and b.sd()[1] < 0.2
+    # where the cone clears a wall's end on the way, the belief moves only that far: the
+    # wall below ends at x = 8; a look 60 deg right from 1 m up reads it at 1.06 m (its
+    # 70 deg ray), and from 1.92 m up that ray passes the end (the full step: 2.5 m up)
+    end = WallSet(parse_map({'name': 'end', 'robot_start': [1.0, 1.0, 0.0],
+                             'walls': [{'id': 'south', 'points': [[0, 0], [8, 0]]}]}))
+    b = Belief.at(BeliefSettings(), 7.3, 1.0, 0.0, sd_xy=0.5)
+    c = b.update(end, math.inf, -math.pi / 3, 0.0)
+    assert c.used and 1.85 < b.y < 2.1, (c, b.y)
+    assert math.isinf(end.fan(b.x, b.y, b.yaw - math.pi / 3, PHI, 2.591))
+    # the robot really heads 35 deg left of a sure belief: a look 45 deg right runs along
+    # the hall, where the map has the wall at 1.2 m. Readings in a row like that: lost
+    true_yaw = math.radians(35)
+    assert math.isinf(walls.fan(5.0, 1.0, true_yaw - math.pi / 4, PHI, 2.591))
+    sure = Belief.at(BeliefSettings(), 5.0, 1.0, 0.0)
+    for _ in range(3):
+        assert sure.update(walls, math.inf, -math.pi / 4, 0.0).reason == 'outside the gate'
+    assert sure.relocated == 1 and sure.sd()[2] > math.radians(15)
+    # ... and no echo says nothing where the map's wall is near D_max anyway
+    far = Belief.at(BeliefSettings(), 5.0, 0.6, -math.pi / 2)
+    assert 2.591 - 0.35 < walls.fan(5.0, 0.6, math.pi / 2, PHI, 2.591) < 2.591
+    c = far.update(walls, math.inf, math.pi, 0.0)
+    assert not c.used and far.y == 0.6
+
+
+def test_no_echo_into_a_part_of_the_map_not_placed_yet_is_not_used():
+    m = parse_map({'name': 'unsure', 'robot_start': [1.0, 1.0, 0.0],
+                   'walls': [{'id': 'south', 'points': [[0, 0], [40, 0]]},
+                             {'id': 'north', 'points': [[0, 3], [40, 3]]}],
+                   'uncertain': [{'name': 'north_side', 'shift': [0.0, 1.0],
+                                  'range': [-0.5, 1.5],
+                                  'area': [[0, 2.5], [40, 2.5], [40, 3.5], [0, 3.5]]}]})
+    b = Belief.at(BeliefSettings(), 5.0, 1.0, 0.0)
+    c = b.update(WallSet(m), math.inf, math.pi / 2, 0.0)        # north wall at 2 m, unsure
+    assert not c.used and c.reason == 'no echo, walls unsure', c
+    # placed, the same no echo is evidence: here so strong that it is the belief lost
+    placed = b.update(WallSet(m, {'north_side': 0.0}), math.inf, math.pi / 2, 0.0)
+    assert placed.reason == 'outside the gate', placed
+
+
 class FakeRobot:
     def __init__(self):
         self.commands, self.pings = [], 0

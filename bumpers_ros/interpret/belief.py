@@ -45,6 +45,9 @@ class BeliefSettings:
     beta_max_steps: float = 4.0      # the wheel is never believed further off its counter
     edge_angle: float = math.radians(3.0)   # a cone this much wider or narrower must agree
     edge_jump: float = 0.1           # ... within this many metres, or the reading is ambiguous
+    no_echo_margin: float = 0.3      # m inside D_max the map's wall must be for no echo to count
+    no_echo_yaw_sd: float = math.radians(20.0)  # ... and the heading known this well (a
+    #                                  censored reading is far from linear in a wide heading)
 
 
 @dataclass
@@ -170,20 +173,26 @@ class Belief:
 
     def update(self, walls: WallSet, reading: float, head: float, stamp: float,
                placement: Optional[Dict[str, float]] = None) -> Correction:
-        """Correct the belief with one wall echo read at ``stamp`` with the head at ``head``.
+        """Correct the belief with one reading taken at ``stamp`` with the head at ``head``.
 
+        An echo is compared with the map's predicted reading. No echo (inf, or within 5 cm
+        of D_max) says the cone's walls lie beyond D_max: where the map puts a wall well
+        inside it, that is a censored reading and moves the belief too (see _no_echo).
         ``placement``: sd (m) of the amount of each uncertain group the walls were placed by
         from a landmark seen: a reading of those walls is only as good as their placement.
         """
         s = self.settings
-        if not math.isfinite(reading) or reading >= s.d_max - 0.05:
-            return Correction(stamp, False, reading, math.nan, 'no echo')
+        echo = math.isfinite(reading) and reading < s.d_max - 0.05
         past = self.pose_at(stamp)
+        predicted = self.predict_reading(walls, past, head)
+        if not echo and (not math.isfinite(predicted) or
+                         predicted >= s.d_max - 0.05 - s.no_echo_margin or
+                         self.P[2, 2] > s.no_echo_yaw_sd ** 2):
+            return Correction(stamp, False, reading, predicted, 'no echo')
         # a cone reaching into a map part not placed yet may see walls elsewhere: only a
         # reading that agrees closely with the map (a wall that only slides along itself)
         uncertain = walls.fan_uncertain(past[0], past[1], past[2] + head, s.half_angle,
                                         s.d_max, s.rays)
-        predicted = self.predict_reading(walls, past, head)
         if walls.near_corner(past[0], past[1], past[2] + head, s.half_angle, s.d_max, s.rays):
             self.rejected += 1
             return Correction(stamp, False, reading, predicted, 'a wall end')
@@ -193,6 +202,11 @@ class Belief:
         if self.at_cone_edge(walls, past, head, predicted):
             self.rejected += 1
             return Correction(stamp, False, reading, predicted, 'a wall end at the cone edge')
+        if not echo and (uncertain or self._specular(walls, past, head)):
+            # no echo from a map part not placed yet (its opening may be here) or from a
+            # specular wall (met above its incidence limit it returns nothing) says nothing
+            self.rejected += 1
+            return Correction(stamp, False, reading, predicted, 'no echo, walls unsure')
         H = np.zeros(4)
         for i, eps in ((0, 1e-3), (1, 1e-3), (2, 1e-3)):
             v = past.copy()
@@ -204,7 +218,8 @@ class Belief:
                 H[i] = (predicted - h2) / eps if math.isfinite(h2) else 0.0
             else:
                 H[i] = (h - predicted) / eps
-        R = (max(s.sonar_abs, s.sonar_rel * reading) ** 2 + s.sonar_model ** 2)
+        R = (max(s.sonar_abs, s.sonar_rel * (reading if echo else s.d_max)) ** 2 +
+             s.sonar_model ** 2)
         doubt = dict(placement or {})
         if uncertain:
             # a group not placed yet may lie anywhere in its range: a reading of its walls is
@@ -217,6 +232,8 @@ class Belief:
                 if math.isfinite(h):
                     R += (sd * (h - predicted) / 0.05) ** 2
         S = float(H @ self.P @ H + R)
+        if not echo:
+            return self._no_echo(walls, past, head, stamp, reading, predicted, H, S)
         innovation = reading - predicted
         gate = max(s.gate * math.sqrt(S), s.gate_floor)
         if uncertain and innovation > max(s.uncertain_longer, 2.0 * math.sqrt(R)):
@@ -228,19 +245,65 @@ class Belief:
             # nearer than believed: with walls that do not move, only the belief can be off
             gate = max(gate, s.nearer_gate)
         if abs(innovation) > gate:
-            self.rejected += 1
-            self.gated += 1
-            if self.gated >= s.lost_after:
-                # readings keep disagreeing: the belief is lost; widen it to take them again
-                self.P[0, 0] += 0.3 ** 2
-                self.P[1, 1] += 0.3 ** 2
-                self.P[2, 2] += math.radians(20) ** 2
-                self.P[3, 3] = min(self.P[3, 3] + (3 * s.step) ** 2,
-                                   (s.beta_max_steps * s.step) ** 2)
-                self.gated = 0
-                self.relocated += 1
-            return Correction(stamp, False, reading, predicted, 'outside the gate')
+            return self._gated(stamp, reading, predicted)
         self.gated = 0
+        self._correct(H, S, innovation, S)
+        return Correction(stamp, True, reading, predicted)
+
+    def _no_echo(self, walls: WallSet, past: np.ndarray, head: float, stamp: float,
+                 reading: float, predicted: float, H: np.ndarray, S: float) -> Correction:
+        """Correct the belief by a reading known only to lie beyond D_max (a censored one).
+
+        The predicted reading's Gaussian is cut at D_max and replaced by the cut part's
+        mean and variance (the inverse Mills ratio): the step that moves the belief so far
+        that the map's wall falls out of the cone's reach. Where the prediction jumps (a
+        jamb the cone clears) the map's wall falls out of reach after part of that step,
+        so only that part is taken. A wall far inside the reach (beyond the gate) is the
+        belief lost, as for an echo outside the gate.
+        """
+        s = self.settings
+        sd = math.sqrt(S)
+        limit = s.d_max - 0.05
+        alpha = (limit - predicted) / sd
+        if alpha > s.gate and alpha * sd > s.gate_floor:
+            return self._gated(stamp, reading, predicted)
+        self.gated = 0
+        tail = 0.5 * math.erfc(alpha / math.sqrt(2.0))
+        mills = math.exp(-0.5 * alpha * alpha) / math.sqrt(2.0 * math.pi) / max(tail, 1e-300)
+        shift = sd * mills
+        var = S * max(1.0 + alpha * mills - mills * mills, 1e-6)
+        step = self.P @ H / S * shift
+        part = 1.0
+        for t in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9):
+            if self.predict_reading(walls, past + t * step, head) >= limit:
+                part = t
+                break
+        self._correct(H, S, part * shift, part * (S - var))
+        return Correction(stamp, True, reading, predicted, 'no echo: beyond D_max')
+
+    def _gated(self, stamp: float, reading: float, predicted: float) -> Correction:
+        """Reject a reading outside the gate; after ``lost_after`` in a row, widen the belief."""
+        s = self.settings
+        self.rejected += 1
+        self.gated += 1
+        if self.gated >= s.lost_after:
+            # readings keep disagreeing: the belief is lost; widen it to take them again
+            self.P[0, 0] += 0.3 ** 2
+            self.P[1, 1] += 0.3 ** 2
+            self.P[2, 2] += math.radians(20) ** 2
+            self.P[3, 3] = min(self.P[3, 3] + (3 * s.step) ** 2,
+                               (s.beta_max_steps * s.step) ** 2)
+            self.gated = 0
+            self.relocated += 1
+        return Correction(stamp, False, reading, predicted, 'outside the gate')
+
+    def _correct(self, H: np.ndarray, S: float, innovation: float, reduction: float) -> None:
+        """Apply one scalar Kalman step: gain P H / S, the reading's variance cut by ``reduction``.
+
+        An echo cuts all of it (``reduction`` = S); a censored reading only what the cut
+        Gaussian loses.
+        """
+        s = self.settings
         K = self.P @ H / S
         v = self.state + K * innovation
         # lost pulses put the wheel a few steps off its counter, never tens of degrees: a
@@ -248,13 +311,18 @@ class Belief:
         bound = s.beta_max_steps * s.step
         v[3] = min(max(v[3], -bound), bound)
         self._set(v)
-        self.P = (np.eye(4) - np.outer(K, H)) @ self.P
+        self.P = self.P - (reduction / S) * np.outer(K, H @ self.P)
         self.P = 0.5 * (self.P + self.P.T)
         # readings already queued were taken from the old estimate: shift the history too
         shift = K * innovation
         self.history = [(t, v + shift) for t, v in self.history[-50:]]
         self.corrections += 1
-        return Correction(stamp, True, reading, predicted)
+
+    def _specular(self, walls: WallSet, v: np.ndarray, head: float) -> bool:
+        """Tell whether the cone's predicted return comes from a wall marked specular."""
+        wid = walls.hit_wall(v[0], v[1], v[2] + head, self.settings.half_angle,
+                             self.settings.d_max, self.settings.rays)
+        return wid is not None and any(w.id == wid and w.specular for w in walls.map.walls)
 
     def at_cone_edge(self, walls: WallSet, v: np.ndarray, head: float,
                      predicted: float) -> bool:

@@ -303,12 +303,13 @@ class Executor:
             past = self.belief.pose_at(r.stamp)
             d = past[2] + r.head
             self.hits.append((past[0] + value * math.cos(d), past[1] + value * math.sin(d)))
-            # every echo, in a turn's 3F stretch too: there the scans read the walls beyond
-            # the corner (the hallway's past a corridor's mouth), the only ones that show a
-            # heading the turn's lost pulses have changed; wall ends and cone edges the
-            # filter leaves out itself
-            self.belief.update(self.walls, value, r.head, r.stamp, placement=self.placement_sd)
-            self._update_position()
+        # every reading, in a turn's 3F stretch too: there the scans read the walls beyond
+        # the corner (the hallway's past a corridor's mouth), the only ones that show a
+        # heading the turn's lost pulses have changed; no echo where the map has a wall well
+        # inside D_max says as much (a censored reading). Wall ends and cone edges the
+        # filter leaves out itself
+        self.belief.update(self.walls, value, r.head, r.stamp, placement=self.placement_sd)
+        self._update_position()
         for frame in self.stack:
             if frame.watch is not None and not frame.watch.seen:
                 self._watch_reading(frame, value, r)

@@ -4,8 +4,12 @@ Unit tests and benchmarks run the executor here (no ROS, hundreds of times real 
 simulation step, the counters and the readings go to the executor exactly as the
 ``robot_interpreter`` node hands over ``/robot/joint_states`` and ``/robot/sonar``. Only the
 counters and the readings cross; the truth is recorded for the caller's plots and checks.
+With a :class:`ControlTiming` the loop runs at the simulator node's coarser timing instead
+(commands and messages once a tick, the counters at its ``state_rate``): the same world and
+seed as a second, different run, as over DDS.
 """
 
+from collections import deque
 from dataclasses import dataclass, field
 import math
 from typing import List, Optional, Tuple
@@ -14,18 +18,49 @@ from bumpers_ros.interpret.executor import Executor, Outcome, Reading
 
 
 class SimulationRobot:
-    """Commands to a :class:`bumpers_ros.sim.simulation.Simulation` (the ``/robot/cmd`` topic)."""
+    """Commands to a :class:`bumpers_ros.sim.simulation.Simulation` (the ``/robot/cmd`` topic).
 
-    def __init__(self, sim):
+    ``queued``: hold the commands and pings until :meth:`flush` (the node's next tick).
+    """
+
+    def __init__(self, sim, queued: bool = False):
         self.sim = sim
+        self.pending: Optional[list] = [] if queued else None
 
     def command(self, drive=None, steering=None, head=None, head_speed: float = 0.0) -> None:
         """Forward one command to the simulation (the node's JointState semantics)."""
-        self.sim.command(drive=drive, steering=steering, head=head, head_speed=head_speed)
+        cmd = dict(drive=drive, steering=steering, head=head, head_speed=head_speed)
+        if self.pending is not None:
+            self.pending.append(cmd)
+        else:
+            self.sim.command(**cmd)
 
     def ping(self) -> None:
         """Request one ping."""
-        self.sim.ping()
+        if self.pending is not None:
+            self.pending.append(None)
+        else:
+            self.sim.ping()
+
+    def flush(self) -> None:
+        """Apply the held commands and pings in their order."""
+        held, self.pending = self.pending or [], [] if self.pending is not None else None
+        for cmd in held:
+            self.sim.ping() if cmd is None else self.sim.command(**cmd)
+
+
+@dataclass
+class ControlTiming:
+    """The simulator node's loop over DDS, replayed on the pure simulator (docs/simulator.md).
+
+    The node applies commands and publishes once a tick, ``tick`` s of sim time
+    (real_time_factor x wall_period: 0.04 s at RTF 10); the counters go out at
+    ``state_rate`` Hz of sim time; robot_interpreter gives a reading the head angle of the
+    last counters at or before it (a Range message has none).
+    """
+
+    tick: float = 0.04
+    state_rate: float = 20.0
 
 
 @dataclass
@@ -40,8 +75,13 @@ class Run:
 
 
 def run_simulation(sim, executor: Executor, timeout: float = 600.0,
-                   record_every: float = 0.5) -> Run:
-    """Step ``sim`` and feed ``executor`` until the program ends or ``timeout`` sim seconds."""
+                   record_every: float = 0.5, timing: Optional[ControlTiming] = None) -> Run:
+    """Step ``sim`` and feed ``executor`` until the program ends or ``timeout`` sim seconds.
+
+    ``timing``: run at the node's timing (the executor's robot a queued SimulationRobot).
+    """
+    if timing is not None:
+        return _run_timed(sim, executor, timeout, record_every, timing)
     c = sim.counters()
     executor.on_counters(c.stamp, c.encoder, c.steering, c.head)
     truth: List[Tuple[float, float]] = []
@@ -62,9 +102,55 @@ def run_simulation(sim, executor: Executor, timeout: float = 600.0,
             p = sim.truth().pose
             truth.append((p.x, p.y))
             next_record = sim.time + record_every
+    return _coast_out(sim, executor, timeout, truth, collisions)
+
+
+def _run_timed(sim, executor: Executor, timeout: float, record_every: float,
+               timing: ControlTiming) -> Run:
+    """Run as over DDS: commands applied, messages handed over, once a tick (ControlTiming)."""
+    robot = executor.robot
+    if not isinstance(robot, SimulationRobot) or robot.pending is None:
+        raise ValueError('a timed run needs the executor on SimulationRobot(sim, queued=True)')
+    steps = max(int(round(timing.tick / sim.dt)), 1)
+    c = sim.counters()
+    executor.on_counters(c.stamp, c.encoder, c.steering, c.head)
+    heads = deque([(c.stamp, c.head)], maxlen=200)
+    truth: List[Tuple[float, float]] = []
+    collisions = 0
+    next_record = next_state = 0.0
+    t_end = sim.time + timeout
+    while executor.tick() is None and sim.time < t_end:
+        robot.flush()
+        for _ in range(steps):
+            for ev in sim.step():           # published as they come, within the tick
+                if hasattr(ev, 'range'):
+                    head = next((h for t, h in reversed(heads) if t <= ev.stamp + 1e-6),
+                                heads[-1][1])
+                    rng = math.inf if ev.kind == 'none' else ev.range
+                    executor.on_reading(Reading(ev.stamp, rng, head, ev.max_range))
+                else:
+                    collisions += 1
+                    executor.on_collision(ev.stamp, ev.wall)
+                executor.tick()
+        if sim.time >= next_state - 1e-9:   # then the state, at most once a tick
+            next_state = sim.time + 1.0 / timing.state_rate
+            c = sim.counters()
+            heads.append((c.stamp, c.head))
+            executor.on_counters(c.stamp, c.encoder, c.steering, c.head)
+        if sim.time >= next_record:
+            p = sim.truth().pose
+            truth.append((p.x, p.y))
+            next_record = sim.time + record_every
+    return _coast_out(sim, executor, timeout, truth, collisions)
+
+
+def _coast_out(sim, executor: Executor, timeout: float, truth: List[Tuple[float, float]],
+               collisions: int) -> Run:
+    """End the run: let the robot coast to a stop, so the final pose is where it rests."""
     if executor.outcome is None:
         executor._finish('plan_failed', f'no outcome within {timeout:g} s of sim time')
-    # let the robot coast to a stop so the final pose is where it comes to rest
+    if isinstance(executor.robot, SimulationRobot) and executor.robot.pending is not None:
+        executor.robot.flush()
     for _ in range(int(3.0 / sim.dt)):
         for ev in sim.step():
             if not hasattr(ev, 'range'):

@@ -20,6 +20,11 @@ collision. Time is reported over (route / FAST) for the run (over the successes)
 scheduler's itinerary (its ``finish.lower``): the second is what the plan allows before it is
 run, so the two tell the plan's share of the time from the executor's.
 
+``--node-timing TICK STATE_RATE`` runs the Bumpers program at the simulator node's timing
+instead of every 0.02 s step (commands applied and messages handed over once a TICK s of
+sim time, the counters at STATE_RATE Hz, at most once a tick; over DDS at RTF 10: ``0.04
+20``): the same seeds' worlds as a second, different run each, as over DDS.
+
 Usage: ``make bench BENCH=navigate`` or
 ``.venv/bin/python test/benchmarks/bench_navigate.py [--seeds 50] [--routes second_left:lab]``.
 """
@@ -58,16 +63,27 @@ def _world(route: str):
     return m, payload, robot_model(load_robot(str(ROOT / 'config' / 'robot.yaml'))), goal, start
 
 
+TIMING = None       # (tick s, state Hz): --node-timing, set in each worker by _init
+
+
+def _init(timing) -> None:
+    global TIMING
+    TIMING = timing
+
+
 def run_bumpers(route: str, seed: int):
     """One closed-loop run of the real chain.
 
     Returns (outcome, error m, sim s, wall s, route m, the itinerary's lower finish s).
     """
+    from bumpers_ros.interpret.robot import ControlTiming
     from interpret_fixtures import planned, run_itinerary
     map_file, goal, start = _spec(route)
     m, payload, doc = planned(map_file, goal, start)
+    timing = ControlTiming(*TIMING) if TIMING else None
     t0 = time.perf_counter()
-    run, _, world = run_itinerary(m, payload, doc, seed, timeout=1200, start=start)
+    run, _, world = run_itinerary(m, payload, doc, seed, timeout=1200, start=start,
+                                  timing=timing)
     wall = time.perf_counter() - t0
     g = world.places[goal]
     err = math.hypot(run.final_truth[0] - g.x, run.final_truth[1] - g.y)
@@ -185,6 +201,10 @@ def main(argv=None) -> int:
     ap.add_argument('--controllers', nargs='+', default=list(RUNNERS))
     ap.add_argument('--jobs', type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument('--verbose', action='store_true')
+    ap.add_argument('--node-timing', nargs=2, type=float, metavar=('TICK', 'STATE_RATE'),
+                    help='the Bumpers program at the simulator node timing: commands and '
+                    'messages once a TICK s of sim time, counters at STATE_RATE Hz (over DDS '
+                    'at RTF 10: 0.04 20)')
     ap.add_argument('--ros-goals', type=int, default=0,
                     help='instead: this many goals in a row on one bringup (over DDS)')
     ap.add_argument('--ros-seeds', type=int, default=0,
@@ -204,13 +224,15 @@ def main(argv=None) -> int:
     jobs = [(c, mp, s) for mp in a.routes for c in a.controllers for s in range(a.seeds)]
     t0 = time.time()
     results = {}
-    with ProcessPoolExecutor(a.jobs) as pool:
+    with ProcessPoolExecutor(a.jobs, initializer=_init, initargs=(a.node_timing,)) as pool:
         for name, mp, seed, res in pool.map(_job, jobs):
             results.setdefault((mp, name), []).append((seed, res))
             if a.verbose or not res[0] == 'ok':
                 print(f'  {mp} {name} seed {seed}: {res[0]} err {res[1]:.2f} m', flush=True)
     fast = 0.3048
-    print(f'\n{a.seeds} seeds per route, pure-Python simulator, {a.jobs} processes, '
+    timing = (f', at the node timing (tick {a.node_timing[0]:g} s, counters at '
+              f'{a.node_timing[1]:g} Hz)' if a.node_timing else '')
+    print(f'\n{a.seeds} seeds per route, pure-Python simulator{timing}, {a.jobs} processes, '
           f'{time.time() - t0:.0f} s wall, load average {os.getloadavg()[0]:.1f}')
     print('| route | controller | success | collided | final error median m | '
           'time / (route / FAST) median | planned / (route / FAST) | sim RTF median |')
