@@ -90,12 +90,7 @@ def run_simulation(sim, executor: Executor, timeout: float = 600.0,
     t_end = sim.time + timeout
     while executor.tick() is None and sim.time < t_end:
         for ev in sim.step():
-            if hasattr(ev, 'range'):
-                rng = math.inf if ev.kind == 'none' else ev.range
-                executor.on_reading(Reading(ev.stamp, rng, ev.head_counter, ev.max_range))
-            else:
-                collisions += 1
-                executor.on_collision(ev.stamp, ev.wall)
+            collisions += _hand_over(executor, ev, getattr(ev, 'head_counter', 0.0))
         c = sim.counters()
         executor.on_counters(c.stamp, c.encoder, c.steering, c.head)
         if sim.time >= next_record:
@@ -123,14 +118,9 @@ def _run_timed(sim, executor: Executor, timeout: float, record_every: float,
         robot.flush()
         for _ in range(steps):
             for ev in sim.step():           # published as they come, within the tick
-                if hasattr(ev, 'range'):
-                    head = next((h for t, h in reversed(heads) if t <= ev.stamp + 1e-6),
-                                heads[-1][1])
-                    rng = math.inf if ev.kind == 'none' else ev.range
-                    executor.on_reading(Reading(ev.stamp, rng, head, ev.max_range))
-                else:
-                    collisions += 1
-                    executor.on_collision(ev.stamp, ev.wall)
+                head = next((h for t, h in reversed(heads) if t <= ev.stamp + 1e-6),
+                            heads[-1][1])
+                collisions += _hand_over(executor, ev, head)
                 executor.tick()
         if sim.time >= next_state - 1e-9:   # then the state, at most once a tick
             next_state = sim.time + 1.0 / timing.state_rate
@@ -142,6 +132,19 @@ def _run_timed(sim, executor: Executor, timeout: float, record_every: float,
             truth.append((p.x, p.y))
             next_record = sim.time + record_every
     return _coast_out(sim, executor, timeout, truth, collisions)
+
+
+def _hand_over(executor: Executor, ev, head: float) -> int:
+    """Give the executor one sonar reading (read with the head at ``head``) or collision.
+
+    Returns 1 for a collision, else 0.
+    """
+    if hasattr(ev, 'range'):
+        rng = math.inf if ev.kind == 'none' else ev.range
+        executor.on_reading(Reading(ev.stamp, rng, head, ev.max_range))
+        return 0
+    executor.on_collision(ev.stamp, ev.wall)
+    return 1
 
 
 def _coast_out(sim, executor: Executor, timeout: float, truth: List[Tuple[float, float]],
