@@ -46,7 +46,7 @@ class BeliefSettings:
     edge_angle: float = math.radians(3.0)   # a cone this much wider or narrower must agree
     edge_jump: float = 0.1           # ... within this many metres, or the reading is ambiguous
     no_echo_margin: float = 0.3      # m inside D_max the map's wall must be for no echo to count
-    no_echo_yaw_sd: float = math.radians(20.0)  # ... and the heading known this well (a
+    no_echo_yaw_sd: float = math.radians(40.0)  # ... and the heading known this well (a
     #                                  censored reading is far from linear in a wide heading)
 
 
