@@ -78,35 +78,15 @@ def run_simulation(sim, executor: Executor, timeout: float = 600.0,
                    record_every: float = 0.5, timing: Optional[ControlTiming] = None) -> Run:
     """Step ``sim`` and feed ``executor`` until the program ends or ``timeout`` sim seconds.
 
-    ``timing``: run at the node's timing (the executor's robot a queued SimulationRobot).
+    Without ``timing`` the executor gets the readings, then the counters, every step. With
+    it, at the node's timing: commands applied, readings and counters handed over once a
+    tick (the executor's robot a ``SimulationRobot(sim, queued=True)``).
     """
-    if timing is not None:
-        return _run_timed(sim, executor, timeout, record_every, timing)
-    c = sim.counters()
-    executor.on_counters(c.stamp, c.encoder, c.steering, c.head)
-    truth: List[Tuple[float, float]] = []
-    collisions = 0
-    next_record = 0.0
-    t_end = sim.time + timeout
-    while executor.tick() is None and sim.time < t_end:
-        for ev in sim.step():
-            collisions += _hand_over(executor, ev, getattr(ev, 'head_counter', 0.0))
-        c = sim.counters()
-        executor.on_counters(c.stamp, c.encoder, c.steering, c.head)
-        if sim.time >= next_record:
-            p = sim.truth().pose
-            truth.append((p.x, p.y))
-            next_record = sim.time + record_every
-    return _coast_out(sim, executor, timeout, truth, collisions)
-
-
-def _run_timed(sim, executor: Executor, timeout: float, record_every: float,
-               timing: ControlTiming) -> Run:
-    """Run as over DDS: commands applied, messages handed over, once a tick (ControlTiming)."""
     robot = executor.robot
-    if not isinstance(robot, SimulationRobot) or robot.pending is None:
+    if timing is not None and (not isinstance(robot, SimulationRobot) or robot.pending is None):
         raise ValueError('a timed run needs the executor on SimulationRobot(sim, queued=True)')
-    steps = max(int(round(timing.tick / sim.dt)), 1)
+    steps = 1 if timing is None else max(int(round(timing.tick / sim.dt)), 1)
+    period = 0.0 if timing is None else 1.0 / timing.state_rate
     c = sim.counters()
     executor.on_counters(c.stamp, c.encoder, c.steering, c.head)
     heads = deque([(c.stamp, c.head)], maxlen=200)
@@ -115,15 +95,20 @@ def _run_timed(sim, executor: Executor, timeout: float, record_every: float,
     next_record = next_state = 0.0
     t_end = sim.time + timeout
     while executor.tick() is None and sim.time < t_end:
-        robot.flush()
+        if timing is not None:
+            robot.flush()
         for _ in range(steps):
             for ev in sim.step():           # published as they come, within the tick
-                head = next((h for t, h in reversed(heads) if t <= ev.stamp + 1e-6),
-                            heads[-1][1])
+                if timing is None:
+                    head = getattr(ev, 'head_counter', 0.0)
+                else:                       # as robot_interpreter looks it up
+                    head = next((h for t, h in reversed(heads) if t <= ev.stamp + 1e-6),
+                                heads[-1][1])
                 collisions += _hand_over(executor, ev, head)
-                executor.tick()
+                if timing is not None:
+                    executor.tick()
         if sim.time >= next_state - 1e-9:   # then the state, at most once a tick
-            next_state = sim.time + 1.0 / timing.state_rate
+            next_state = sim.time + period
             c = sim.counters()
             heads.append((c.stamp, c.head))
             executor.on_counters(c.stamp, c.encoder, c.steering, c.head)
