@@ -322,7 +322,7 @@ class Belief:
         """Tell whether the cone's predicted return comes from a wall marked specular."""
         wid = walls.hit_wall(v[0], v[1], v[2] + head, self.settings.half_angle,
                              self.settings.d_max, self.settings.rays)
-        return wid is not None and any(w.id == wid and w.specular for w in walls.map.walls)
+        return wid is not None and wid in walls.specular
 
     def at_cone_edge(self, walls: WallSet, v: np.ndarray, head: float,
                      predicted: float) -> bool:

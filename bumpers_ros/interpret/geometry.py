@@ -35,6 +35,7 @@ class WallSet:
         self.a = np.asarray(a, dtype=float).reshape(-1, 2)
         self.b = np.asarray(b, dtype=float).reshape(-1, 2)
         self.ids = groups
+        self.specular = frozenset(w.id for w in m.walls if w.specular)
         self.map = m
         self.amounts = amounts
 

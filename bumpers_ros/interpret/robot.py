@@ -44,7 +44,9 @@ class SimulationRobot:
 
     def flush(self) -> None:
         """Apply the held commands and pings in their order."""
-        held, self.pending = self.pending or [], [] if self.pending is not None else None
+        if self.pending is None:
+            return
+        held, self.pending = self.pending, []
         for cmd in held:
             self.sim.ping() if cmd is None else self.sim.command(**cmd)
 
@@ -99,12 +101,17 @@ def run_simulation(sim, executor: Executor, timeout: float = 600.0,
             robot.flush()
         for _ in range(steps):
             for ev in sim.step():           # published as they come, within the tick
-                if timing is None:
-                    head = getattr(ev, 'head_counter', 0.0)
-                else:                       # as robot_interpreter looks it up
-                    head = next((h for t, h in reversed(heads) if t <= ev.stamp + 1e-6),
-                                heads[-1][1])
-                collisions += _hand_over(executor, ev, head)
+                if hasattr(ev, 'range'):
+                    if timing is None:
+                        head = ev.head_counter
+                    else:                   # as robot_interpreter looks it up
+                        head = next((h for t, h in reversed(heads) if t <= ev.stamp + 1e-6),
+                                    heads[-1][1])
+                    rng = math.inf if ev.kind == 'none' else ev.range
+                    executor.on_reading(Reading(ev.stamp, rng, head, ev.max_range))
+                else:
+                    collisions += 1
+                    executor.on_collision(ev.stamp, ev.wall)
                 if timing is not None:
                     executor.tick()
         if sim.time >= next_state - 1e-9:   # then the state, at most once a tick
@@ -116,29 +123,11 @@ def run_simulation(sim, executor: Executor, timeout: float = 600.0,
             p = sim.truth().pose
             truth.append((p.x, p.y))
             next_record = sim.time + record_every
-    return _coast_out(sim, executor, timeout, truth, collisions)
-
-
-def _hand_over(executor: Executor, ev, head: float) -> int:
-    """Give the executor one sonar reading (read with the head at ``head``) or collision.
-
-    Returns 1 for a collision, else 0.
-    """
-    if hasattr(ev, 'range'):
-        rng = math.inf if ev.kind == 'none' else ev.range
-        executor.on_reading(Reading(ev.stamp, rng, head, ev.max_range))
-        return 0
-    executor.on_collision(ev.stamp, ev.wall)
-    return 1
-
-
-def _coast_out(sim, executor: Executor, timeout: float, truth: List[Tuple[float, float]],
-               collisions: int) -> Run:
-    """End the run: let the robot coast to a stop, so the final pose is where it rests."""
     if executor.outcome is None:
         executor._finish('plan_failed', f'no outcome within {timeout:g} s of sim time')
-    if isinstance(executor.robot, SimulationRobot) and executor.robot.pending is not None:
-        executor.robot.flush()
+    if isinstance(robot, SimulationRobot):
+        robot.flush()                   # the stop sent at the end (held in a timed run)
+    # let the robot coast to a stop so the final pose is where it comes to rest
     for _ in range(int(3.0 / sim.dt)):
         for ev in sim.step():
             if not hasattr(ev, 'range'):
