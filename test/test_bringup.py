@@ -105,3 +105,26 @@ def test_an_empty_discovery_range_is_treated_as_unset(tmp_path):
     proc = _bringup(tmp_path, env)
     proc.communicate(timeout=30)
     assert (tmp_path / 'simulator.env').read_text().strip() == '[LOCALHOST]'   # was '[]'
+
+
+def test_a_second_stop_signal_does_not_cut_bringups_stop_short(tmp_path):
+    import time
+    _fake_suite(tmp_path, "trap '' INT TERM; while :; do sleep 0.1; done")   # deaf children
+    proc = _bringup(tmp_path)
+    pids = {}
+    try:
+        pids.update(_pids(proc, 2))
+        assert len(pids) == 2
+        os.kill(proc.pid, signal.SIGINT)
+        time.sleep(0.5)
+        os.kill(proc.pid, signal.SIGTERM)       # while bringup waits for its children
+        os.kill(proc.pid, signal.SIGINT)
+        assert proc.wait(20) == 0
+        assert not [n for n, p in pids.items() if _alive(p)]      # were left running before
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        for pid in pids.values():
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)

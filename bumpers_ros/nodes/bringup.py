@@ -17,7 +17,7 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
-from bumpers_ros.nodes.children import describe_exit, die_with_parent
+from bumpers_ros.nodes.children import describe_exit, die_with_parent, stop_signals_held
 
 # Pipeline order (docs/design.md): the simulator first so /clock exists for the others.
 NODES = ('simulator', 'route_planner', 'plan_instantiator', 'task_scheduler',
@@ -108,7 +108,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     code = 0
     try:
         for name, cmd in commands.items():
-            procs[name] = subprocess.Popen(cmd, preexec_fn=die_with_parent)
+            with stop_signals_held():
+                procs[name] = subprocess.Popen(cmd, preexec_fn=die_with_parent)
             print(f'bringup: started {name} (pid {procs[name].pid})', flush=True)
         while True:
             for name, proc in procs.items():
@@ -120,6 +121,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except KeyboardInterrupt:
         pass
     finally:
+        # a second Ctrl-C or SIGTERM must not cut the stop short: it would leave children
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         stop(procs)
     return code
 

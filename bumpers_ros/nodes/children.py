@@ -6,11 +6,13 @@ it; a SIGKILLed bringup or task scheduler then leaves no orphan publishing ``/cl
 other systems it does nothing (there the parent's clean shutdown still stops the children).
 """
 
+import contextlib
 import ctypes
 import ctypes.util
 import os
 import signal
 import sys
+from typing import Iterator
 
 PR_SET_PDEATHSIG = 1
 
@@ -29,13 +31,35 @@ _PRCTL = _load_prctl()
 _PARENT = os.getpid()                   # the process that imported this module forks the children
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
 def die_with_parent(sig: int = signal.SIGTERM) -> None:
-    """In a forked child before exec: have the kernel send ``sig`` when the parent dies."""
+    """In a forked child before exec: have the kernel send ``sig`` when the parent dies.
+
+    The child also takes signals again that its parent blocked while it forked
+    (:func:`stop_signals_held`): a blocked mask outlives exec.
+    """
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
     if _PRCTL is None:
         return
     _PRCTL(PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
     if os.getppid() != _PARENT:         # the parent died before prctl took effect
         os.kill(os.getpid(), sig)
+
+
+@contextlib.contextmanager
+def stop_signals_held() -> Iterator[None]:
+    """Hold Ctrl-C and SIGTERM while a child starts and is recorded, then take them.
+
+    A stop signal that came while ``Popen`` waited for the exec would leave a started child
+    the parent never recorded, so never stopped.
+    """
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def describe_exit(code: int) -> str:

@@ -126,12 +126,25 @@ class BumpersNode(Node):
             return None
 
 
-def run(node_factory: Callable[[], Node], args=None) -> int:
+CLEANUP_TIMEOUT_S = 10.0       # a node's clean-up after Ctrl-C or SIGTERM, at most
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def run(node_factory: Callable[[], Node], args=None,
+        cleanup_timeout: float = CLEANUP_TIMEOUT_S) -> int:
     """Run a node the Jazzy way: init, build the node, spin, shut down cleanly on Ctrl-C.
 
-    A node constructor that raises ``SystemExit(message)`` (a bad map or robot file) makes
-    the process print the message and exit non-zero.
+    SIGTERM (``ros2 launch``'s second step, a parent's death) stops the node as Ctrl-C does,
+    also in a busy callback or constructor: rclpy's own handler only shuts the context down
+    and calls the handler that was there before it. A clean-up that has not ended after
+    ``cleanup_timeout`` s ends the process (SIGALRM), so no node outlives its stop. A node
+    constructor that raises ``StartupError(message)`` (a bad map or robot file) makes the
+    process print the message and exit non-zero.
     """
+    signal.signal(signal.SIGTERM, _interrupt)      # before init: rclpy chains to it
     rclpy.init(args=args)
     node = None
     code = 0
@@ -144,12 +157,17 @@ def run(node_factory: Callable[[], Node], args=None) -> int:
         print(f'error: {exc}', file=sys.stderr)
         code = 2
     finally:
-        # A second Ctrl-C (a terminal signals the whole process group, bringup signals its
-        # children again) must not interrupt the clean-up half-way.
+        # A second Ctrl-C or SIGTERM (a terminal signals the whole process group, bringup
+        # signals its children again, a parent dies) must not interrupt the clean-up half-way;
+        # the alarm's default action ends one that hangs (in DDS, say).
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGALRM, signal.SIG_DFL)
+        signal.setitimer(signal.ITIMER_REAL, cleanup_timeout)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
     return code
 
 
