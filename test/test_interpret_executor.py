@@ -658,3 +658,37 @@ def test_the_executor_settings_a_user_tunes_are_checked_by_name():
                           ({'door_leed': 0.6}, 'door_leed: not a setting')):
         with pytest.raises(ValueError, match=words.replace('(', r'\(')):
             check_tunables(values)
+
+
+def test_a_replayed_lag_delays_the_commands_and_the_counters_by_its_ticks():
+    # ControlTiming(lag=n): a command takes effect n ticks after the tick it was given in,
+    # and the counters reach the executor n ticks after they were read
+    from bumpers_ros.interpret import RobotLimits
+    from bumpers_ros.interpret.robot import ControlTiming, run_simulation, SimulationRobot
+    from bumpers_ros.paths import config_path
+    from bumpers_ros.sim.model import robot_model
+    from bumpers_ros.sim.simulation import Simulation
+    from bumpers_ros.world.robot import load_robot
+    model = robot_model(load_robot(config_path('robot.yaml')))
+    seen = {}
+    for lag in (0, 3):
+        with Simulation(HALL, model, seed=0) as sim:
+            prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                                 Instruction('set_drive', {'on': True}),
+                                 Instruction('wait', {'seconds': 2.0})], ROUTE)
+            ex = Executor(prog, HALL, SimulationRobot(sim, queued=True),
+                          RobotLimits.from_model(model))
+            got = []
+            on_counters = ex.on_counters
+
+            def counters(stamp, encoder, steering, head, sim=sim, got=got,
+                         on_counters=on_counters):
+                got.append((sim.time - stamp, stamp, encoder))
+                on_counters(stamp, encoder, steering, head)
+            ex.on_counters = counters
+            run_simulation(sim, ex, timeout=10.0, timing=ControlTiming(0.04, 25.0, lag))
+            late = max(age for age, _, _ in got[1:])
+            moved = next(stamp for _, stamp, enc in got if enc > 0.0)
+            seen[lag] = (late, moved)
+    assert seen[0][0] < 0.05 and abs(seen[3][0] - 0.12) < 0.05, seen     # 3 ticks of 0.04 s
+    assert 0.1 < seen[3][1] - seen[0][1] < 0.15, seen       # the drive went on 3 ticks later

@@ -58,11 +58,14 @@ class ControlTiming:
     The node applies commands and publishes once a tick, ``tick`` s of sim time
     (real_time_factor x wall_period: 0.04 s at RTF 10); the counters go out at
     ``state_rate`` Hz of sim time; robot_interpreter gives a reading the head angle of the
-    last counters at or before it (a Range message has none).
+    last counters at or before it (a Range message has none). ``lag`` ticks each way
+    replays a loaded machine: a command takes effect, and a message reaches the executor,
+    that many ticks late (over DDS at RTF 10 the counters' median lag is about half a tick).
     """
 
     tick: float = 0.04
     state_rate: float = 20.0
+    lag: int = 0                # ticks each way: a command takes effect, a message arrives late
 
 
 @dataclass
@@ -82,7 +85,8 @@ def run_simulation(sim, executor: Executor, timeout: float = 600.0,
 
     Without ``timing`` the executor gets the readings, then the counters, every step. With
     it, at the node's timing: commands applied, readings and counters handed over once a
-    tick (the executor's robot a ``SimulationRobot(sim, queued=True)``).
+    tick, ``timing.lag`` ticks late (the executor's robot a ``SimulationRobot(sim,
+    queued=True)``).
     """
     robot = executor.robot
     if timing is not None and (not isinstance(robot, SimulationRobot) or robot.pending is None):
@@ -96,9 +100,29 @@ def run_simulation(sim, executor: Executor, timeout: float = 600.0,
     collisions = 0
     next_record = next_state = 0.0
     t_end = sim.time + timeout
+    lag = 0 if timing is None else timing.lag
+    commands: deque = deque()           # the held commands of each tick, oldest first
+    inbox: deque = deque()              # the messages of each tick, oldest first
+
+    def deliver(batch):
+        for kind, args in batch:
+            if kind == 'reading':
+                executor.on_reading(Reading(*args))
+            elif kind == 'collision':
+                executor.on_collision(*args)
+            else:
+                executor.on_counters(*args)
+            if kind != 'counters' and timing is not None:
+                executor.tick()
+
     while executor.tick() is None and sim.time < t_end:
         if timing is not None:
-            robot.flush()
+            commands.append(robot.pending)
+            robot.pending = []
+            if len(commands) > lag:
+                robot.pending = commands.popleft()
+                robot.flush()
+        batch = []
         for _ in range(steps):
             for ev in sim.step():           # published as they come, within the tick
                 if hasattr(ev, 'range'):
@@ -108,17 +132,21 @@ def run_simulation(sim, executor: Executor, timeout: float = 600.0,
                         head = next((h for t, h in reversed(heads) if t <= ev.stamp + 1e-6),
                                     heads[-1][1])
                     rng = math.inf if ev.kind == 'none' else ev.range
-                    executor.on_reading(Reading(ev.stamp, rng, head, ev.max_range))
+                    batch.append(('reading', (ev.stamp, rng, head, ev.max_range)))
                 else:
                     collisions += 1
-                    executor.on_collision(ev.stamp, ev.wall)
-                if timing is not None:
-                    executor.tick()
+                    batch.append(('collision', (ev.stamp, ev.wall)))
+                if timing is None:
+                    deliver(batch)
+                    batch = []
         if sim.time >= next_state - 1e-9:   # then the state, at most once a tick
             next_state = sim.time + period
             c = sim.counters()
             heads.append((c.stamp, c.head))
-            executor.on_counters(c.stamp, c.encoder, c.steering, c.head)
+            batch.append(('counters', (c.stamp, c.encoder, c.steering, c.head)))
+        inbox.append(batch)
+        if len(inbox) > lag:
+            deliver(inbox.popleft())
         if sim.time >= next_record:
             p = sim.truth().pose
             truth.append((p.x, p.y))
@@ -126,7 +154,9 @@ def run_simulation(sim, executor: Executor, timeout: float = 600.0,
     if executor.outcome is None:
         executor._finish('plan_failed', f'no outcome within {timeout:g} s of sim time')
     if isinstance(robot, SimulationRobot):
-        robot.flush()                   # the stop sent at the end (held in a timed run)
+        if robot.pending is not None:   # the stop sent at the end (held in a timed run)
+            robot.pending = [cmd for held in commands for cmd in held] + robot.pending
+        robot.flush()
     # let the robot coast to a stop so the final pose is where it comes to rest
     for _ in range(int(3.0 / sim.dt)):
         for ev in sim.step():

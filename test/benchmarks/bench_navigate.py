@@ -20,10 +20,11 @@ collision. Time is reported over (route / FAST) for the run (over the successes)
 scheduler's itinerary (its ``finish.lower``): the second is what the plan allows before it is
 run, so the two tell the plan's share of the time from the executor's.
 
-``--node-timing TICK STATE_RATE`` runs the Bumpers program at the simulator node's timing
-instead of every 0.02 s step (commands applied and messages handed over once a TICK s of
-sim time, the counters at STATE_RATE Hz, at most once a tick; over DDS at RTF 10: ``0.04
-20``): the same seeds' worlds as a second, different run each, as over DDS.
+``--node-timing TICK STATE_RATE [LAG]`` runs the Bumpers program at the simulator node's
+timing instead of every 0.02 s step (commands applied and messages handed over once a TICK s
+of sim time, the counters at STATE_RATE Hz, at most once a tick; over DDS at RTF 10: ``0.04
+20``), each way LAG ticks late (a loaded machine): the same seeds' worlds as a second,
+different run each, as over DDS.
 
 Usage: ``make bench BENCH=navigate`` or
 ``.venv/bin/python test/benchmarks/bench_navigate.py [--seeds 50] [--routes second_left:lab]``.
@@ -80,7 +81,8 @@ def run_bumpers(route: str, seed: int):
     from interpret_fixtures import planned, run_itinerary
     map_file, goal, start = _spec(route)
     m, payload, doc = planned(map_file, goal, start)
-    timing = ControlTiming(*TIMING) if TIMING else None
+    timing = ControlTiming(TIMING[0], TIMING[1], int(TIMING[2]) if len(TIMING) > 2 else 0) \
+        if TIMING else None
     t0 = time.perf_counter()
     run, _, world = run_itinerary(m, payload, doc, seed, timeout=1200, start=start,
                                   timing=timing)
@@ -201,10 +203,11 @@ def main(argv=None) -> int:
     ap.add_argument('--controllers', nargs='+', default=list(RUNNERS))
     ap.add_argument('--jobs', type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument('--verbose', action='store_true')
-    ap.add_argument('--node-timing', nargs=2, type=float, metavar=('TICK', 'STATE_RATE'),
+    ap.add_argument('--node-timing', nargs='+', type=float,
+                    metavar='TICK STATE_RATE [LAG]',
                     help='the Bumpers program at the simulator node timing: commands and '
                     'messages once a TICK s of sim time, counters at STATE_RATE Hz (over DDS '
-                    'at RTF 10: 0.04 20)')
+                    'at RTF 10: 0.04 20), each way LAG ticks late (default 0)')
     ap.add_argument('--ros-goals', type=int, default=0,
                     help='instead: this many goals in a row on one bringup (over DDS)')
     ap.add_argument('--ros-seeds', type=int, default=0,
@@ -216,6 +219,8 @@ def main(argv=None) -> int:
     ap.add_argument('--rtf', type=float, default=20.0,
                     help='simulator speed for --ros-goals and --ros-seeds')
     a = ap.parse_args(argv)
+    if a.node_timing and len(a.node_timing) not in (2, 3):
+        ap.error('--node-timing takes TICK STATE_RATE [LAG]')
     if a.ros_goals or a.ros_seeds:
         from _navigate_ros import ros_goals, ros_seeds
         if a.ros_goals:
@@ -230,8 +235,10 @@ def main(argv=None) -> int:
             if a.verbose or not res[0] == 'ok':
                 print(f'  {mp} {name} seed {seed}: {res[0]} err {res[1]:.2f} m', flush=True)
     fast = 0.3048
+    lag = f', {a.node_timing[2]:g} ticks late' if a.node_timing and len(a.node_timing) > 2 \
+        else ''
     timing = (f', at the node timing (tick {a.node_timing[0]:g} s, counters at '
-              f'{a.node_timing[1]:g} Hz)' if a.node_timing else '')
+              f'{a.node_timing[1]:g} Hz{lag})' if a.node_timing else '')
     print(f'\n{a.seeds} seeds per route, pure-Python simulator{timing}, {a.jobs} processes, '
           f'{time.time() - t0:.0f} s wall, load average {os.getloadavg()[0]:.1f}')
     print('| route | controller | success | collided | final error median m | '
