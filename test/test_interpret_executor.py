@@ -692,3 +692,21 @@ def test_a_replayed_lag_delays_the_commands_and_the_counters_by_its_ticks():
             seen[lag] = (late, moved)
     assert seen[0][0] < 0.05 and abs(seen[3][0] - 0.12) < 0.05, seen     # 3 ticks of 0.04 s
     assert 0.1 < seen[3][1] - seen[0][1] < 0.15, seen       # the drive went on 3 ticks later
+
+
+def test_a_look_pings_when_the_head_is_due_not_when_late_counters_say_so():
+    # the head turns 90 deg at 18 deg/s: due 5 s after the command; counters that lag
+    # (a loaded machine) still show it short of the target at 8 s
+    prog = Program('g', [Instruction('measure_distance', {'head': -math.pi / 2})], ROUTE)
+    robot = FakeRobot()
+    ex = Executor(prog, HALL, robot)
+    t, pinged_at = 0.0, None
+    ex.on_counters(t, 0.0, 0.0, 0.0)
+    while t < 20.0 and ex.tick() is None:
+        t += 0.05
+        head = -min(math.radians(18.0) * max(t - 3.0, 0.0), math.pi / 2)    # 3 s late
+        ex.on_counters(t, 0.0, 0.0, head)
+        if robot.pings and pinged_at is None:
+            pinged_at = t
+            ex.on_reading(Reading(t, 1.0, head, 2.591))
+    assert pinged_at is not None and 4.9 <= pinged_at <= 5.2, pinged_at      # was 8 s

@@ -27,6 +27,7 @@ from bumpers_ros.world.map import Map
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
 EXTENSION_STEP = 0.15       # m between the looks of a loop that runs on to its window's end
 FAR_WALL_CONFIRM = 0.25     # m driven between the two looks that must both see a far wall
+HEAD_DUE_MARGIN = 0.0      # s after the head's due time a look pings without its counter
 GOAL_REGAIN = 0.15          # m the goal's distance may grow by a reading before it is passed
 
 
@@ -194,6 +195,7 @@ class Executor:
         self.drive_on = False
         self.steer_cmd = 0.0
         self.head_target = 0.0
+        self.head_due = 0.0             # when the head reaches its target at its rate (s)
         self.segment = 0
         self.path: Optional[Polyline] = None
         self.path_s = 0.0
@@ -1119,7 +1121,7 @@ class Executor:
             b['phase'] = 1
         if b['phase'] in (0, 1) and kind != 'scan' or (kind == 'scan' and b['phase'] == 1):
             if abs(self.head_counter - self.head_target) < math.radians(0.5) \
-                    or now - b['since'] > 25.0:
+                    or now >= self.head_due + HEAD_DUE_MARGIN or now - b['since'] > 25.0:
                 self.robot.ping()
                 b['phase'] = 2
                 b['pinged'] = now
@@ -1518,6 +1520,9 @@ class Executor:
     # --- motion helpers ------------------------------------------------------------------
     def _head(self, angle: float) -> None:
         self.head_target = angle
+        # at its rate from where the counter last was: a look pings then, not once the
+        # counters say so (they come late over DDS: each look would wait two trips more)
+        self.head_due = (self.now or 0.0) + abs(angle - self.head_counter) / self.lim.head_rate
         self.robot.command(head=angle)
 
     def _steer(self, angle: float, homing: bool = False) -> None:
