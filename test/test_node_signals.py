@@ -18,46 +18,37 @@ pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parents[1]
 
-BUSY_CALLBACK = """
+_PRELUDE = """
 import sys, time
 from rclpy.node import Node
 from bumpers_ros.nodes.common import run
+"""
 
+_WORK = """
+        print('busy', flush=True)
+        end = time.monotonic() + 60.0
+        while time.monotonic() < end:       # Python work: a long route query, a map's
+            sum(range(1000))                # preprocessing
+"""
+
+BUSY_CALLBACK = _PRELUDE + """
 class Busy(Node):
     def __init__(self):
         super().__init__('busy_node')
         self.create_timer(0.05, self.work)
 
-    def work(self):
-        print('busy', flush=True)
-        end = time.monotonic() + 60.0
-        while time.monotonic() < end:       # Python work, as a long route query is
-            sum(range(1000))
-
+    def work(self):""" + _WORK + """
 sys.exit(run(Busy))
 """
 
-BUSY_CONSTRUCTOR = """
-import sys, time
-from rclpy.node import Node
-from bumpers_ros.nodes.common import run
-
+BUSY_CONSTRUCTOR = _PRELUDE + """
 class Slow(Node):
     def __init__(self):
-        super().__init__('slow_node')
-        print('busy', flush=True)
-        end = time.monotonic() + 60.0
-        while time.monotonic() < end:       # as the office map's preprocessing is
-            sum(range(1000))
-
+        super().__init__('slow_node')""" + _WORK + """
 sys.exit(run(Slow))
 """
 
-HANGING_CLEANUP = """
-import sys, time
-from rclpy.node import Node
-from bumpers_ros.nodes.common import run
-
+HANGING_CLEANUP = _PRELUDE + """
 class Stuck(Node):
     def __init__(self):
         super().__init__('stuck_node')
