@@ -27,7 +27,6 @@ from bumpers_ros.world.map import Map
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
 EXTENSION_STEP = 0.15       # m between the looks of a loop that runs on to its window's end
 FAR_WALL_CONFIRM = 0.25     # m driven between the two looks that must both see a far wall
-HEAD_DUE_MARGIN = 0.0      # s after the head's due time a look pings without its counter
 GOAL_REGAIN = 0.15          # m the goal's distance may grow by a reading before it is passed
 
 
@@ -1121,7 +1120,7 @@ class Executor:
             b['phase'] = 1
         if b['phase'] in (0, 1) and kind != 'scan' or (kind == 'scan' and b['phase'] == 1):
             if abs(self.head_counter - self.head_target) < math.radians(0.5) \
-                    or now >= self.head_due + HEAD_DUE_MARGIN or now - b['since'] > 25.0:
+                    or now >= self.head_due or now - b['since'] > 25.0:
                 self.robot.ping()
                 b['phase'] = 2
                 b['pinged'] = now

@@ -17,7 +17,8 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
-from bumpers_ros.nodes.children import describe_exit, die_with_parent, stop_signals_held
+from bumpers_ros.nodes.children import (describe_exit, die_with_parent, ignore_stop_signals,
+                                        stop_signals_held)
 
 # Pipeline order (docs/design.md): the simulator first so /clock exists for the others.
 NODES = ('simulator', 'route_planner', 'plan_instantiator', 'task_scheduler',
@@ -122,8 +123,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         pass
     finally:
         # a second Ctrl-C or SIGTERM must not cut the stop short: it would leave children
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        ignore_stop_signals()
         stop(procs)
     return code
 

@@ -62,6 +62,12 @@ def stop_signals_held() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+def ignore_stop_signals() -> None:
+    """Ignore Ctrl-C and SIGTERM from now on: a stop under way must not be cut short."""
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+
+
 def describe_exit(code: int) -> str:
     """Say how a child ended: ``exit code 2`` or ``killed by signal 9 (SIGKILL)``."""
     if code < 0:

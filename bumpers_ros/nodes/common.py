@@ -14,6 +14,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import String
 
 from bumpers_ros import paths
+from bumpers_ros.nodes.children import ignore_stop_signals
 from bumpers_ros.payload import clip, decode, encode, MAX_ECHO, PayloadError
 
 EVENT_SCHEMA = 'bumpers/event/1'
@@ -160,8 +161,7 @@ def run(node_factory: Callable[[], Node], args=None,
         # A second Ctrl-C or SIGTERM (a terminal signals the whole process group, bringup
         # signals its children again, a parent dies) must not interrupt the clean-up half-way;
         # the alarm's default action ends one that hangs (in DDS, say).
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        ignore_stop_signals()
         signal.signal(signal.SIGALRM, signal.SIG_DFL)
         signal.setitimer(signal.ITIMER_REAL, cleanup_timeout)
         if node is not None:

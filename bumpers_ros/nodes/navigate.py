@@ -51,7 +51,7 @@ def bar(progress: float, width: int = 30) -> str:
 def main(argv=None) -> int:
     args = parse_args(argv)
     from bumpers_ros import paths
-    from bumpers_ros.nodes.children import die_with_parent
+    from bumpers_ros.nodes.children import die_with_parent, ignore_stop_signals
     from bumpers_ros.world import load_map, MapError
     try:
         m = load_map(paths.map_path(args.map))
@@ -83,8 +83,7 @@ def main(argv=None) -> int:
         if bringup is not None and bringup.poll() is None:
             # a second Ctrl-C must not leave bringup and its nodes running: it is in its own
             # session, so the terminal's Ctrl-C reaches only us
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            ignore_stop_signals()
             bringup.send_signal(signal.SIGINT)
             try:
                 bringup.wait(15)
