@@ -346,6 +346,8 @@ class Executor:
             self._start_door_check()
         elif self._door_approach_due():
             self._start_door_approach()
+        if self._goal_before_landmark():
+            self.block = None
         for _ in range(200):
             if self.block is not None and not self._blocked_done():
                 break
@@ -550,6 +552,40 @@ class Executor:
             w.detail.update({'through_door': True, 'position': self.position})
             self.log(f'through the door at {self.position:.2f} m: taken as seen')
         return w.seen
+
+    def _goal_before_landmark(self) -> bool:
+        """End the route at the goal when the robot gets there before the far wall it awaits.
+
+        Only where the goal's place is known (no group it lies in is still to be placed), no
+        landmark is left on the way, and the wall lies beyond what the sonar surely reads
+        from the goal (``no_echo_margin`` inside D_max): a goal that near the edge of the
+        reach (second_left's lab, 2.5 m before its corridor's end) comes before the wall is
+        read, or as it is, and a reading a little late came past it. Where the wall reads
+        from the goal, a goal reached without it says the belief is ahead: the loop goes on.
+        """
+        if not self.segments or not any(
+                f.watch is not None and not f.contingency and not f.watch.seen
+                and f.watch.until.get('event') == 'far_wall' for f in self.stack[1:]):
+            return False
+        if any((self.segments[j].get('landmark') or {}).get('kind') in ('opening', 'far_wall')
+               for j in range(self.segment + 1, len(self.segments))):
+            return False
+        g = self._nominal_goal()
+        if any(grp.contains(g) and grp.name not in self.amounts for grp in self.map.uncertain):
+            return False
+        if not self._at_goal(0.05):
+            return False
+        gx, gy = self.goal_point()
+        lim = self.lim
+        heading = self.path.at(self.path.project(gx, gy)[0])[2] if self.path else \
+            self.belief.yaw
+        if self.walls.fan(gx, gy, heading, lim.half_angle, lim.d_max, lim.rays) <= \
+                lim.d_max - self.belief.settings.no_echo_margin:
+            return False        # the wall reads from the goal: not read, the robot is short
+        self.log(f'at the goal before the far wall ({self.position:.2f} m): the route ends here')
+        self.events.append({'kind': 'goal_before_far_wall', 'position': self.position})
+        self.stack = [_Frame([Instruction('goal', {'tolerance': 0.05})])]
+        return True
 
     def _through_door(self) -> bool:
         """Tell whether the belief is in the gap of the door the current course turns into."""
@@ -1728,15 +1764,19 @@ class Executor:
         s, _ = self.path.project(v[0], v[1], self.path_s - 1.0, self.path_s + 1.0)
         return self.path.start + s * self.path_scale
 
-    def goal_point(self) -> Tuple[float, float]:
-        """Return the goal as the plan has it, moved by the landmarks seen."""
+    def _nominal_goal(self) -> Tuple[float, float]:
+        """Return the goal as the plan has it (the last segment's exit if it has none)."""
         g = self.program.route.get('goal')
         if isinstance(g, dict):
             g = (g.get('x', 0.0), g.get('y', 0.0))
-        if g is None and self.segments:
-            x = self.segments[-1].get('exit') or {}
+        if g is None:
+            x = (self.segments[-1].get('exit') or {}) if self.segments else {}
             g = (x.get('x', 0.0), x.get('y', 0.0))
-        g = (float(g[0]), float(g[1]))
+        return (float(g[0]), float(g[1]))
+
+    def goal_point(self) -> Tuple[float, float]:
+        """Return the goal as the plan has it, moved by the landmarks seen."""
+        g = self._nominal_goal()
         if self.anchored_segment >= 0 and self.anchored_segment < len(self.segments) - 1:
             g = (g[0] + self.offset[0], g[1] + self.offset[1])
         return g

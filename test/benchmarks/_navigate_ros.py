@@ -134,12 +134,22 @@ def ros_goals(n: int, rtf: float, map_name: str = 'second_left.yaml', seed: int 
         log.close()
 
 
-def parse_spec(spec: str) -> Tuple[str, str]:
-    """``MAP:GOAL`` (a map name in maps/ and one of its places or x,y) -> (map, goal)."""
-    name, sep, goal = spec.partition(':')
+def parse_spec(spec: str) -> Tuple[str, str, str]:
+    """``MAP:GOAL[:START]`` (a map in maps/, its places or x,y) -> (map, goal, start or '').
+
+    Without a start the robot starts at the map's ``robot_start``; the pure simulator's
+    routes name theirs (``office:room_101:lobby``), and so can these, to drive the same route.
+    """
+    name, sep, rest = spec.partition(':')
+    goal, _, start = rest.partition(':')
     if not sep or not name or not goal:
-        raise ValueError(f'--ros-maps {spec!r}: must be MAP:GOAL, e.g. second_left:lab')
-    return name[:-5] if name.endswith('.yaml') else name, goal
+        raise ValueError(f'--ros-maps {spec!r}: must be MAP:GOAL[:START], e.g. second_left:lab '
+                         'or office:room_101:lobby')
+    return name[:-5] if name.endswith('.yaml') else name, goal, start
+
+
+def _tag(map_name: str, goal: str, start: str) -> str:
+    return f'{map_name}:{goal}' + (f':{start}' if start else '')
 
 
 def true_goal(map_name: str, goal: str, seed: int) -> Tuple[float, float]:
@@ -156,10 +166,11 @@ def true_goal(map_name: str, goal: str, seed: int) -> Tuple[float, float]:
     return g.x, g.y
 
 
-def _run_one(map_name: str, goal: str, seed: int, rtf: float, timeout: float,
+def _run_one(map_name: str, goal: str, start: str, seed: int, rtf: float, timeout: float,
              domains: 'queue.Queue[int]') -> Dict:
     """One ``navigate --launch`` on a free domain id; its summary plus the bench's scores."""
-    out = ROOT / 'log' / 'bench_navigate_ros' / f'{map_name}_{goal}' / f'seed_{seed}'
+    folder = f'{map_name}_{start}_{goal}' if start else f'{map_name}_{goal}'
+    out = ROOT / 'log' / 'bench_navigate_ros' / folder / f'seed_{seed}'
     out.mkdir(parents=True, exist_ok=True)
     for stale in ('result.json', 'summary.txt', 'run.png'):
         (out / stale).unlink(missing_ok=True)
@@ -168,7 +179,7 @@ def _run_one(map_name: str, goal: str, seed: int, rtf: float, timeout: float,
                ROS_DOMAIN_ID=str(domain))
     cmd = [str(exe_dir() / 'navigate'), '--launch', '--map', f'{map_name}.yaml', '--to', goal,
            '--seed', str(seed), '--real-time-factor', repr(float(rtf)), '--out', str(out),
-           '--timeout', repr(float(timeout))]
+           '--timeout', repr(float(timeout))] + (['--from', start] if start else [])
     t0 = time.monotonic()
     with open(out / 'navigate.log', 'w') as log:
         proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
@@ -180,7 +191,8 @@ def _run_one(map_name: str, goal: str, seed: int, rtf: float, timeout: float,
             code = None
         finally:
             domains.put(domain)
-    row = {'map': map_name, 'goal': goal, 'seed': seed, 'domain': domain, 'exit': code,
+    row = {'map': map_name, 'goal': goal, 'start': start, 'tag': _tag(map_name, goal, start),
+           'seed': seed, 'domain': domain, 'exit': code,
            'wall_s': time.monotonic() - t0, 'outcome': {3: 'refused', 4: 'timeout'}.get(
                code, 'no result'), 'reason': '', 'error_m': math.nan, 'ratio': math.nan,
            'sim_rtf': math.nan, 'lag_ms': math.nan, 'out': str(out)}
@@ -215,7 +227,7 @@ def ros_seeds(specs: Sequence[str], seeds: int, rtf: float = 20.0, jobs: int = 2
     """Success over seeds through the ROS path (``navigate --launch``), ``jobs`` at a time."""
     try:
         pairs = [parse_spec(s) for s in specs or DEFAULT_SPECS]
-        for m, g in pairs:
+        for m, g, _ in pairs:
             true_goal(m, g, first_seed)          # an unknown map or place: said before any run
     except (ValueError, OSError) as exc:
         print(f'bench_navigate: {exc}', file=sys.stderr)
@@ -224,16 +236,17 @@ def ros_seeds(specs: Sequence[str], seeds: int, rtf: float = 20.0, jobs: int = 2
     domains: 'queue.Queue[int]' = queue.Queue()
     for d in list(DOMAINS)[:jobs]:
         domains.put(d)
-    runs = [(m, g, s) for m, g in pairs for s in range(first_seed, first_seed + seeds)]
+    runs = [(m, g, st, s) for m, g, st in pairs for s in range(first_seed, first_seed + seeds)]
     t0 = time.time()
     load0 = os.getloadavg()
     rows: List[Dict] = []
     with ThreadPoolExecutor(jobs) as pool:
-        futures = [pool.submit(_run_one, m, g, s, rtf, timeout, domains) for m, g, s in runs]
+        futures = [pool.submit(_run_one, m, g, st, s, rtf, timeout, domains)
+                   for m, g, st, s in runs]
         for fut in futures:
             r = fut.result()
             rows.append(r)
-            print(f'  {r["map"]}:{r["goal"]} seed {r["seed"]} (domain {r["domain"]}): '
+            print(f'  {r["tag"]} seed {r["seed"]} (domain {r["domain"]}): '
                   f'{r["outcome"]} err {r["error_m"]:.2f} m, time ratio {r["ratio"]:.2f}, '
                   f'sim RTF {r["sim_rtf"]:.1f}, counters lag p95 {r["lag_ms"]:.0f} ms, '
                   f'{r["wall_s"]:.0f} s wall'
@@ -247,14 +260,15 @@ def ros_seeds(specs: Sequence[str], seeds: int, rtf: float = 20.0, jobs: int = 2
     print('| map:goal | success | collided | plan_failed | other | final error median m | '
           'time / (route / FAST) median | sim RTF median | counters lag p95 ms median |')
     print('|---|---|---|---|---|---|---|---|---|')
-    for m, g in pairs:
-        mine = [r for r in rows if (r['map'], r['goal']) == (m, g)]
+    for m, g, st in pairs:
+        mine = [r for r in rows if r['tag'] == _tag(m, g, st)]
         ok = [r for r in mine if r['outcome'] == 'arrived' and r['error_m'] <= GOAL_TOLERANCE]
         coll = sum(r['outcome'] == 'collided' for r in mine)
         failed = sum(r['outcome'] == 'plan_failed' for r in mine)
         other = len(mine) - len(ok) - coll - failed
         fmt = (lambda v: '-' if v is None else f'{v:.2f}')
-        print(f'| {m}:{g} | {len(ok)}/{len(mine)} ({100.0 * len(ok) / len(mine):.0f} %) | '
+        print(f'| {_tag(m, g, st)} | {len(ok)}/{len(mine)} '
+              f'({100.0 * len(ok) / len(mine):.0f} %) | '
               f'{coll} | {failed} | {other} | {fmt(_median([r["error_m"] for r in mine]))} | '
               f'{fmt(_median([r["ratio"] for r in ok]))} | '
               f'{fmt(_median([r["sim_rtf"] for r in mine]))} | '

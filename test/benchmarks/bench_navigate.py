@@ -212,8 +212,10 @@ def main(argv=None) -> int:
                     help='instead: this many goals in a row on one bringup (over DDS)')
     ap.add_argument('--ros-seeds', type=int, default=0,
                     help='instead: this many seeds per --ros-maps goal through navigate --launch')
-    ap.add_argument('--ros-maps', nargs='+', default=['second_left:lab'], metavar='MAP:GOAL',
-                    help='goals of --ros-seeds (e.g. office:room_101)')
+    ap.add_argument('--ros-maps', nargs='+', default=['second_left:lab'],
+                    metavar='MAP:GOAL[:START]',
+                    help='goals of --ros-seeds (e.g. office:room_101:lobby; no START: the '
+                         "map's robot_start)")
     ap.add_argument('--ros-jobs', type=int, default=min(2, os.cpu_count() or 1),
                     help='--ros-seeds runs at a time, each with its own ROS_DOMAIN_ID (71..79)')
     ap.add_argument('--rtf', type=float, default=20.0,
