@@ -191,8 +191,8 @@ def _run_one(map_name: str, goal: str, start: str, seed: int, rtf: float, timeou
             code = None
         finally:
             domains.put(domain)
-    row = {'map': map_name, 'goal': goal, 'start': start, 'tag': _tag(map_name, goal, start),
-           'seed': seed, 'domain': domain, 'exit': code,
+    row = {'map': map_name, 'goal': goal, 'start': start, 'seed': seed, 'domain': domain,
+           'exit': code,
            'wall_s': time.monotonic() - t0, 'outcome': {3: 'refused', 4: 'timeout'}.get(
                code, 'no result'), 'reason': '', 'error_m': math.nan, 'ratio': math.nan,
            'sim_rtf': math.nan, 'lag_ms': math.nan, 'out': str(out)}
@@ -246,7 +246,8 @@ def ros_seeds(specs: Sequence[str], seeds: int, rtf: float = 20.0, jobs: int = 2
         for fut in futures:
             r = fut.result()
             rows.append(r)
-            print(f'  {r["tag"]} seed {r["seed"]} (domain {r["domain"]}): '
+            print(f'  {_tag(r["map"], r["goal"], r["start"])} seed {r["seed"]} '
+                  f'(domain {r["domain"]}): '
                   f'{r["outcome"]} err {r["error_m"]:.2f} m, time ratio {r["ratio"]:.2f}, '
                   f'sim RTF {r["sim_rtf"]:.1f}, counters lag p95 {r["lag_ms"]:.0f} ms, '
                   f'{r["wall_s"]:.0f} s wall'
@@ -261,7 +262,7 @@ def ros_seeds(specs: Sequence[str], seeds: int, rtf: float = 20.0, jobs: int = 2
           'time / (route / FAST) median | sim RTF median | counters lag p95 ms median |')
     print('|---|---|---|---|---|---|---|---|---|')
     for m, g, st in pairs:
-        mine = [r for r in rows if r['tag'] == _tag(m, g, st)]
+        mine = [r for r in rows if (r['map'], r['goal'], r['start']) == (m, g, st)]
         ok = [r for r in mine if r['outcome'] == 'arrived' and r['error_m'] <= GOAL_TOLERANCE]
         coll = sum(r['outcome'] == 'collided' for r in mine)
         failed = sum(r['outcome'] == 'plan_failed' for r in mine)
