@@ -192,6 +192,37 @@ def test_a_loop_ends_on_its_opening_and_the_route_moves_with_it():
     assert ev and 5.7 < ev[0]['position'] < 6.6, ex.events     # x = 7: 6 m from the start
 
 
+def test_a_stop_whose_look_is_the_awaited_opening_still_takes_its_other_looks():
+    # the check stops at x = 5 and looks left, into the opening the loop awaits, then right:
+    # the loop ends on that first look, but the check's look right is still taken before
+    # the program goes on (the check is not cut short by the event it found)
+    robot = FakeRobot()
+    until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [4.0, 8.0],
+             'wall_distance': 2.0, 'depth': 0.5}
+    prog = _program(until)
+    prog.body.append(Instruction('fail', {'reason': 'stop here'}))
+    ex = Executor(prog, HALL, robot)
+    enc, t, pinged, looks = 0.0, 0.0, 0, []
+    ex.on_counters(t, enc, 0.0, 0.0)
+    while t < 60.0 and ex.tick() is None:
+        if ex.belief.x > 5.0 and not looks:
+            ex._stop_and_look([math.pi / 2, -math.pi / 2], ('travel', 'position', 'wait'))
+            looks.append('stopped')
+        t += 0.05
+        enc += 0.3 * 0.05 if ex.drive_on else 0.0
+        ex.on_counters(t, enc, min(ex.steer_cmd, ex.lim.steer_limit), ex.head_target)
+        if robot.pings > pinged:
+            pinged = robot.pings
+            left = ex.head_target > 0
+            r = (math.inf if looks else 2.0) if left else 1.0
+            ex.on_reading(Reading(t, r, ex.head_target, 2.591))
+            if looks:
+                looks.append(('opening' in [e['kind'] for e in ex.events], left))
+    assert ex.outcome.reason == 'stop here', ex.outcome
+    # a look to the right after the opening was seen
+    assert (True, False) in looks, looks
+
+
 def test_in_a_landmark_stretch_a_wall_not_followed_corrects_the_belief():
     # a turn's 3F stretch: its scans read the walls beyond the corner, which no segment
     # follows; here the north wall reads 1.7 m where the belief puts it 2.0 m away
@@ -245,6 +276,7 @@ def test_the_belief_moves_on_while_the_robot_coasts_uncounted():
                          Instruction('stop'),
                          Instruction('fail', {'reason': 'done'})], ROUTE)
     ex = Executor(prog, HALL, robot)
+    ex.room_look_every = 0.0        # the made-up sonar reads 2 m at any head: no looks abeam
     _run(ex, robot, lambda x: 2.0)
     coast = 0.3 ** 2 / (2 * ex.lim.surfaces['tile'])         # 0.15 m on tile
     assert ex.encoder == pytest.approx(2.0, abs=0.02)
@@ -298,6 +330,34 @@ LONG = parse_map({'name': 'long', 'robot_start': [2.0, 2.0, 0.0],
                   'uncertain': [{'name': 'length', 'area': [[17, 0.5], [20.5, 0.5],
                                                             [20.5, 5.5], [17, 5.5]],
                                  'shift': [1.0, 0.0], 'range': [-2.5, 2.5]}]})
+
+
+def test_a_longer_reading_of_a_side_wall_that_only_slides_is_used():
+    # hall_132's end: the far wall is not placed yet and the south wall's end moves with it,
+    # so a look at the south wall ahead reaches into the part not placed. A reading 0.35 m
+    # longer than the map says is the belief off the wall (no placement of the far wall
+    # reads that far without one across the metre just driven), not an opening elsewhere
+    walls = WallSet(LONG)
+    b = Belief.at(BeliefSettings(), 17.0, 2.0, 0.0, sd_xy=0.1)
+    assert walls.fan_uncertain(17.0, 2.0, -math.pi / 4, PHI, 2.591)
+    predicted = walls.fan(17.0, 2.0, -math.pi / 4, PHI, 2.591)
+    c = b.update(walls, predicted + 0.35, -math.pi / 4, 0.0)
+    assert c.used and b.y > 2.05, (c, b.y)
+    # a side wall whose gap (a corridor's mouth) slides with the part not placed: the same
+    # longer reading may look into the gap, so it is not used
+    gap = parse_map({'name': 'gap', 'robot_start': [2.0, 2.0, 0.0],
+                     'walls': [{'id': 'south_a', 'points': [[1, 1], [17.5, 1]]},
+                               {'id': 'south_b', 'points': [[18.5, 1], [30, 1]]},
+                               {'id': 'north', 'points': [[1, 5], [30, 5]]}],
+                     'uncertain': [{'name': 'mouth', 'area': [[17.5, 0.5], [18.5, 0.5],
+                                                              [18.5, 1.5], [17.5, 1.5]],
+                                    'shift': [1.0, 0.0], 'range': [-1.5, 1.5]}]})
+    walls = WallSet(gap)
+    b = Belief.at(BeliefSettings(), 16.3, 2.0, 0.0, sd_xy=0.1)
+    predicted = walls.fan(16.3, 2.0, -math.pi / 4, PHI, 2.591)
+    assert predicted < 2.0 and walls.fan_uncertain(16.3, 2.0, -math.pi / 4, PHI, 2.591)
+    c = b.update(walls, predicted + 0.35, -math.pi / 4, 0.0)
+    assert not c.used and c.reason == 'longer, uncertain walls', c
 
 
 def test_a_side_wall_met_at_a_slant_is_not_taken_for_the_far_wall():
@@ -505,6 +565,8 @@ def _door_program():
 def _drive_through_door(world, off):
     """Run the door program on made-up counters; the truth is the belief moved by off(ex).
 
+    ``off(ex)`` is (dx, dy) or (dx, dy, dyaw).
+
     Returns the executor, the belief's x where the wheel reached its left stop, and the
     belief's error against that truth at the end.
     """
@@ -521,9 +583,9 @@ def _drive_through_door(world, off):
         ex.on_counters(t, enc, steer, ex.head_target)
         if robot.pings > pinged:
             pinged = robot.pings
-            b, (dx, dy) = ex.belief, off(ex)
-            r = truth.fan(b.x + dx, b.y + dy, b.yaw + ex.head_target, ex.lim.half_angle,
-                          ex.lim.d_max, ex.lim.rays)
+            b, (dx, dy, *dyaw) = ex.belief, off(ex)
+            r = truth.fan(b.x + dx, b.y + dy, b.yaw + sum(dyaw) + ex.head_target,
+                          ex.lim.half_angle, ex.lim.d_max, ex.lim.rays)
             ex.on_reading(Reading(t, r, ex.head_target, ex.lim.d_max))
     return ex, homed_at, off(ex)
 
@@ -564,6 +626,40 @@ def test_in_the_room_behind_the_door_the_robot_looks_at_its_nearer_side_wall():
     assert looks['wide'] is None and looks['narrow'] is not None
 
 
+def _heads_looked(prog):
+    """Run ``prog`` on HALL's route, straight at 0.3 m/s; return the heads of the pings."""
+    robot, walls = FakeRobot(), WallSet(HALL)
+    ex = Executor(prog, HALL, robot)
+    enc, t, pinged, heads = 0.0, 0.0, 0, []
+    ex.on_counters(t, enc, 0.0, 0.0)
+    while t < 60.0 and ex.tick() is None:
+        t += 0.05
+        enc += 0.3 * 0.05 if ex.drive_on else 0.0
+        ex.on_counters(t, enc, 0.0, ex.head_target)
+        if robot.pings > pinged:
+            pinged = robot.pings
+            b = ex.belief
+            heads.append(round(math.degrees(ex.head_target)))
+            ex.on_reading(Reading(t, walls.fan(b.x, b.y, b.yaw + ex.head_target, PHI, 2.591),
+                                  ex.head_target, 2.591))
+    return ex, heads
+
+
+def test_on_the_goals_stretch_with_no_event_awaited_the_robot_looks_at_its_nearer_wall():
+    # the plan's last look is done (a hallway's end wall seen): the head rests ahead, where
+    # a wall across the way says nothing of the heading. Every 0.2 m the robot looks abeam
+    # at the nearer side wall (the south wall, 1 m off); not while a loop awaits its event
+    go = [Instruction('set_speed', {'speed': 0.3}), Instruction('set_drive', {'on': True})]
+    ex, heads = _heads_looked(Program('g', go + [Instruction('wait', {'distance': 3.0}),
+                                                 Instruction('goal', {})], ROUTE))
+    assert heads.count(-90) >= 10, heads
+    until = {'event': 'far_wall', 'distance': 1.0, 'window': [20.0, 30.0]}
+    loop = Loop([Instruction('measure_distance', {'head': 0.0})], until, (0, 10), [],
+                every=0.3)
+    _, heads = _heads_looked(Program('g', go + [loop], ROUTE))
+    assert heads and -90 not in heads and 90 not in heads, heads
+
+
 def test_in_the_turn_into_the_door_the_robot_stops_again_and_looks_both_sides_of_the_gap():
     # the turn loses pulses and the wheel slips: half a metre before the door's line the
     # robot stops once more, homes, and looks at the door's wall left and right of the gap
@@ -584,6 +680,53 @@ def test_in_the_turn_into_the_door_the_robot_stops_again_and_looks_both_sides_of
         assert hit is not None and abs(hit[1] - 2.0) < 0.05, (h, hit)
         xs.append(hit[0])
     assert min(xs) < 9.5 and max(xs) > 10.5, xs
+
+
+def _stop_and_look_at(truth, looks):
+    """Stop at the hall's start, look at ``looks``; the sonar reads from ``truth``."""
+    robot, walls = FakeRobot(), WallSet(HALL)
+    ex = Executor(Program('g', [Instruction('wait', {'seconds': 120.0})], ROUTE), HALL, robot)
+    ex.room_look_every = 0.0        # no looks abeam on the goal's stretch: the stop's only
+    t, pinged = 0.0, 0
+    ex.on_counters(t, 0.0, 0.0, 0.0)
+    ex._stop_and_look(looks, ())
+    while t < 100.0 and ex.stack[-1].look:
+        ex.tick()
+        t += 0.05
+        ex.on_counters(t, 0.0, min(ex.steer_cmd, ex.lim.steer_limit), ex.head_target)
+        if robot.pings > pinged:
+            pinged = robot.pings
+            r = walls.fan(truth[0], truth[1], truth[2] + ex.head_target, ex.lim.half_angle,
+                          ex.lim.d_max, ex.lim.rays)
+            ex.on_reading(Reading(t, r, ex.head_target, ex.lim.d_max))
+    return ex
+
+
+def test_a_look_at_a_stop_outside_the_gate_adds_looks_and_relocates_the_belief():
+    # stopped, the robot heads 25 deg left of what it believes (lost steering pulses): the
+    # look 45 deg right reads 2.0 m where the belief expects 1.2 m. More looks are taken
+    # around, all of them matched together, and the belief turns to the truth
+    ex = _stop_and_look_at((1.0, 1.0, math.radians(25.0)), [-math.pi / 2, -math.pi / 4])
+    kinds = [e['kind'] for e in ex.events]
+    assert 'relocated' in kinds, ex.events
+    moved = ex.events[kinds.index('relocated')]
+    assert moved['looks'] >= 4 and moved['misfit'][0] - moved['misfit'][1] >= 6.0, moved
+    assert abs(math.degrees(ex.belief.yaw) - 25.0) < 3.0, math.degrees(ex.belief.yaw)
+    assert abs(ex.head_target + math.pi / 4) < 1e-9     # the head back where the stop had it
+
+
+def test_looks_at_a_stop_that_agree_with_the_map_relocate_nothing():
+    ex = _stop_and_look_at((1.0, 1.0, 0.0), [-math.pi / 2, -math.pi / 4])
+    kinds = [e['kind'] for e in ex.events]
+    assert 'relocated' not in kinds and 'relocation_kept' not in kinds, kinds
+    assert abs(ex.belief.yaw) < math.radians(1.0)
+
+
+def test_looks_that_agree_at_the_door_approach_do_not_relocate():
+    ex, _, _ = _drive_through_door(DOOR, lambda ex: (0.0, 0.0))
+    kinds = [e['kind'] for e in ex.events]
+    assert 'door_approach' in kinds and 'relocated' not in kinds and \
+        'relocation_kept' not in kinds, kinds
 
 
 # a corridor along x whose north wall has two gaps: x 5..6.5 and x 8.5..10.5

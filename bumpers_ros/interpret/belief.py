@@ -77,6 +77,7 @@ class Belief:
     gated: int = 0                   # readings in a row outside the gate
     relocated: int = 0               # times the belief was widened after losing track
     _nudge: Dict[tuple, tuple] = field(default_factory=dict, repr=False)
+    _placements: Dict[tuple, tuple] = field(default_factory=dict, repr=False)
 
     @classmethod
     def at(cls, settings: BeliefSettings, x: float, y: float, yaw: float,
@@ -236,9 +237,12 @@ class Belief:
             return self._no_echo(walls, past, head, stamp, reading, predicted, H, S)
         innovation = reading - predicted
         gate = max(s.gate * math.sqrt(S), s.gate_floor)
-        if uncertain and innovation > max(s.uncertain_longer, 2.0 * math.sqrt(R)):
+        if uncertain and innovation > max(s.uncertain_longer, 2.0 * math.sqrt(R)) and \
+                self._longer_placed(walls, past, head, predicted + 0.5 * innovation):
             # a map part not placed yet: a reading longer than the map says may look into
-            # an opening that lies elsewhere; a shorter one cannot (walls only slide)
+            # an opening that lies elsewhere; a shorter one cannot (walls only slide). Only
+            # if some placement of it reads that far: a wall that slides along itself
+            # (a hallway's side wall whose end wall is not placed) reads the same at all
             self.rejected += 1
             return Correction(stamp, False, reading, predicted, 'longer, uncertain walls')
         if innovation < 0 and not uncertain:
@@ -344,6 +348,38 @@ class Belief:
                 return True
         return False
 
+    def _longer_placed(self, walls: WallSet, v: np.ndarray, head: float,
+                       reading: float) -> bool:
+        """Tell whether a placement of a group not placed yet has the cone read ``reading``.
+
+        Each such group is tried across its range, a quarter metre apart, the others as
+        they are: an opening of the group's slides past the cone somewhere in it. A
+        placement that puts a wall across the last metre the robot drove is not one.
+        """
+        back = np.array([v[0] - math.cos(v[2]), v[1] - math.sin(v[2])])
+        for g in walls.map.uncertain:
+            if g.name in walls.amounts:
+                continue
+            lo, hi = float(g.range[0]), float(g.range[1])
+            n = max(int(math.ceil((hi - lo) / 0.25)), 1) + 1
+            for amount in np.linspace(lo, hi, n):
+                placed = self._placed(walls, g.name, round(float(amount), 4))
+                if float(placed.rays(back[0], back[1], np.array([v[2]]), 1.0).min()) < 1.0:
+                    continue
+                if self.predict_reading(placed, v, head) >= reading:
+                    return True
+        return False
+
+    def _placed(self, walls: WallSet, name: str, amount: float) -> WallSet:
+        """Return ``walls`` with group ``name`` at ``amount`` (kept while amounts hold)."""
+        key = (id(walls), name, amount)
+        if key not in self._placements:
+            if len(self._placements) > 256:
+                self._placements.clear()
+            self._placements[key] = (walls, WallSet(walls.map, {**walls.amounts,
+                                                                name: amount}))
+        return self._placements[key][1]
+
     def _nudged(self, walls: WallSet, name: str) -> WallSet:
         """Return ``walls`` with group ``name`` moved 5 cm further (kept while amounts hold)."""
         key = (id(walls), name)
@@ -353,6 +389,17 @@ class Belief:
             self._nudge[key] = (walls, WallSet(walls.map, {
                 **walls.amounts, name: walls.amounts.get(name, 0.0) + 0.05}))
         return self._nudge[key][1]
+
+    def relocate(self, x: float, y: float, yaw: float, sd_xy: float = 0.08,
+                 sd_yaw: float = math.radians(4.0)) -> None:
+        """Put the belief at a pose matched from a stop's looks, with the match's doubt."""
+        d = np.array([x - self.x, y - self.y, wrap(yaw - self.yaw), 0.0])
+        self.x, self.y, self.yaw = float(x), float(y), wrap(float(yaw))
+        beta = self.P[3, 3]
+        self.P = np.diag([sd_xy ** 2, sd_xy ** 2, sd_yaw ** 2, beta])
+        self.gated = 0
+        self.relocated += 1
+        self.history = [(t, v + d) for t, v in self.history[-50:]]
 
     def shift(self, dx: float, dy: float) -> None:
         """Move the belief (a landmark placed it), keeping its uncertainty."""

@@ -18,9 +18,10 @@ from typing import Any, Callable, Dict, List, Optional, Protocol, Sequence, Tupl
 
 import numpy as np
 
-from bumpers_ros.interpret.belief import Belief, BeliefSettings, no_echo
+from bumpers_ros.interpret.belief import Belief, BeliefSettings, Correction, no_echo
 from bumpers_ros.interpret.geometry import Polyline, pure_pursuit, WallSet
 from bumpers_ros.interpret.program import Instruction, instruction_text, Loop, Program
+from bumpers_ros.interpret.relocate import best_pose, extra_looks, Look, RelocateSettings
 from bumpers_ros.sim.tricycle import wrap
 from bumpers_ros.world.map import Map
 
@@ -102,6 +103,9 @@ class _Frame:
     contingency: bool = False
     iter_encoder: float = 0.0
     extended: bool = False          # iterations spent: looking on to the window's end
+    look: bool = False              # a stop-and-look: its looks outlive the loop it cut short
+    looks: List[Look] = field(default_factory=list)     # the readings it took at rest
+    relooked: bool = False          # a look disagreed: more were added, then a relocation
 
 
 @dataclass
@@ -128,7 +132,8 @@ TUNABLES: Dict[str, Tuple[Any, str]] = {
     'home_dwell': (0.4, 's of pulses on at the left stop, for the limit switch to close'),
     'idle_ping_every': (0.15, 'm between pings where the head rests (0: none)'),
     'passing_openings': (True, 'openings counted on the way place the belief along it'),
-    'room_look_every': (0.2, "m between looks at the room's nearer side wall (0: none)"),
+    'room_look_every': (0.2, "m between looks at the goal stretch's nearer side wall (0: none)"),
+    'relocate': (True, 'a look at a stop outside the gate: look around, match all the looks'),
 }
 
 
@@ -309,7 +314,8 @@ class Executor:
         # heading the turn's lost pulses have changed; no echo where the map has a wall well
         # inside D_max says as much (a censored reading). Wall ends and cone edges the
         # filter leaves out itself
-        self.belief.update(self.walls, value, r.head, r.stamp, placement=self.placement_sd)
+        c = self.belief.update(self.walls, value, r.head, r.stamp, placement=self.placement_sd)
+        self._note_look(value, r.head, c)
         self._update_position()
         for frame in self.stack:
             if frame.watch is not None and not frame.watch.seen:
@@ -425,7 +431,14 @@ class Executor:
             if f.watch is not None and self._event_seen(f):
                 self.log(f'loop event {f.watch.until.get("event")} seen at '
                          f'{self.position:.2f} m')
+                looks = [g for g in self.stack[k + 1:] if g.look]
                 del self.stack[k:]
+                for g in looks:
+                    # a look of the check may be the event itself: the check's other looks
+                    # still run, but not the resume into the loop just ended
+                    g.nodes = list(g.nodes[:g.i]) + [n for n in g.nodes[g.i:]
+                                                     if n.op != 'resume']
+                    self.stack.append(g)
                 self._on_event(f)
                 return
             reason = self._overdue(f)
@@ -1039,6 +1052,8 @@ class Executor:
                           'since': self.now, 'readings': []}
         elif op == 'fail':
             self._finish('plan_failed', str(a['reason']))
+        elif op == 'relocate':          # the executor's own: match a stop's looks together
+            self._relocate()
         elif op == 'resume':            # the executor's own: back to the op a check cut short
             self.block = a['block']
         elif op == 'door_edge':         # the executor's own: creep on until the jamb is seen
@@ -1265,9 +1280,58 @@ class Executor:
         if saved is not None:
             nodes.append(Instruction('resume', {'block': saved}))
         self.block = None
-        self.stack.append(_Frame(nodes))
+        self.stack.append(_Frame(nodes, look=True))
         if doubt and self.door_doubt > 0:
             self.belief.doubt_heading(self.door_doubt)
+
+    def _note_look(self, value: float, head: float, c: Correction) -> None:
+        """Keep a reading taken at rest in a stop-and-look; one outside the gate adds looks.
+
+        A look the filter gates out at a stop says the belief is off by more than it
+        allows for: more looks spread around, then all of them matched together
+        (relocate.py), before the stop's plan goes on.
+        """
+        f = self.stack[-1] if self.stack and self.stack[-1].look else None
+        if f is None or self.drive_on or self.wheel_speed > 0.0:
+            return
+        f.looks.append(Look(head, value))
+        if not self.relocate or f.relooked or c.reason != 'outside the gate':
+            return
+        f.relooked = True
+        b = self.belief
+        heads = extra_looks(self.walls, (b.x, b.y, b.yaw), [k.head for k in f.looks],
+                            self._relocate_settings())
+        f.nodes = list(f.nodes[:f.i]) + \
+            [Instruction('measure_distance', {'head': h}) for h in heads] + \
+            [Instruction('relocate'), Instruction('set_head', {'angle': head})] + \
+            list(f.nodes[f.i:])
+        self.log(f'a look at {math.degrees(head):.0f} deg is outside the gate: look at '
+                 f'{[round(math.degrees(h)) for h in heads]} too')
+
+    def _relocate_settings(self) -> RelocateSettings:
+        lim = self.lim
+        return RelocateSettings(half_angle=lim.half_angle, d_max=lim.d_max, rays=lim.rays)
+
+    def _relocate(self) -> None:
+        """Move the belief to the pose that fits the stop's looks best, if clearly better."""
+        f = self.stack[-1] if self.stack and self.stack[-1].look else None
+        if f is None or len(f.looks) < 3:
+            return
+        b, s = self.belief, self._relocate_settings()
+        pose, score, here = best_pose(self.walls, (b.x, b.y, b.yaw), f.looks, s)
+        taken = here - score >= s.better
+        dx, dy, dyaw = pose[0] - b.x, pose[1] - b.y, wrap(pose[2] - b.yaw)
+        self.events.append({'kind': 'relocated' if taken else 'relocation_kept',
+                            'moved': [round(dx, 3), round(dy, 3)],
+                            'turned': round(math.degrees(dyaw), 1),
+                            'misfit': [round(here, 2), round(score, 2)],
+                            'looks': len(f.looks), 'position': self.position})
+        if taken:
+            b.relocate(*pose)
+            self._update_position()
+        self.log(f'{len(f.looks)} looks matched: misfit {here:.1f} -> {score:.1f}, '
+                 f'{"moved" if taken else "kept"} ({dx:+.2f}, {dy:+.2f}) m, '
+                 f'{math.degrees(dyaw):+.1f} deg')
 
     def _coast_ahead(self) -> float:
         """Return how far the robot rolls if the drive goes off now (m, the floor's rate)."""
@@ -1411,8 +1475,20 @@ class Executor:
         centre, n = self._door(k - 1)
         return float(np.dot(np.array([self.belief.x, self.belief.y]) - centre, n)) > 0.05
 
+    def _last_stretch_unwatched(self) -> bool:
+        """Tell whether the robot is on the goal's stretch (not a door's) with no event awaited.
+
+        There the plan has no look left (a hallway's end wall seen, the goal short of it):
+        the head rests ahead, and a look ahead at a wall across the way says nothing of the
+        heading, which a wheel out of step turns 7 deg a metre per step.
+        """
+        k = self.segment
+        if k != len(self.segments) - 1 or k - 1 in self._turn_start:
+            return False
+        return not any(f.watch is not None and not f.watch.seen for f in self.stack)
+
     def _room_look(self, encoder: float) -> None:
-        """In the room, every ``room_look_every`` m, look abeam at its nearer side wall.
+        """In the room (or on a last stretch awaiting nothing), look abeam at the nearer wall.
 
         The plan has no reading behind the door; the room's walls are the map's, so each
         look corrects the belief's place across the way and, one after another, its heading.
@@ -1426,7 +1502,7 @@ class Executor:
         if self._room_looked_at is not None and \
                 encoder - self._room_looked_at < self.room_look_every:
             return
-        if not self._in_room():
+        if not self._in_room() and not self._last_stretch_unwatched():
             return
         b, lim, walls = self.belief, self.lim, self.walls
         best = None
