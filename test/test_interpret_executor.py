@@ -178,13 +178,18 @@ def _run(ex: Executor, robot: FakeRobot, read, seconds: float = 60.0):
     return ex.tick()
 
 
-def test_a_loop_ends_on_its_opening_and_the_route_moves_with_it():
-    robot = FakeRobot()
+def _opening_then_stop():
+    """Return a loop until the first opening on the left (window 4-8 m), then 'stop here'."""
     until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [4.0, 8.0],
              'wall_distance': 2.0, 'depth': 0.5}
     prog = _program(until)
     prog.body.append(Instruction('fail', {'reason': 'stop here'}))
-    ex = Executor(prog, HALL, robot)
+    return prog
+
+
+def test_a_loop_ends_on_its_opening_and_the_route_moves_with_it():
+    robot = FakeRobot()
+    ex = Executor(_opening_then_stop(), HALL, robot)
     # the readings say the left wall has a gap from x = 7 on (the map has none)
     out = _run(ex, robot, lambda x: math.inf if x > 7.0 else 2.0)
     assert out.outcome == 'plan_failed' and out.reason == 'stop here'
@@ -197,11 +202,7 @@ def test_a_stop_whose_look_is_the_awaited_opening_still_takes_its_other_looks():
     # the loop ends on that first look, but the check's look right is still taken before
     # the program goes on (the check is not cut short by the event it found)
     robot = FakeRobot()
-    until = {'event': 'opening', 'side': 'left', 'n': 1, 'window': [4.0, 8.0],
-             'wall_distance': 2.0, 'depth': 0.5}
-    prog = _program(until)
-    prog.body.append(Instruction('fail', {'reason': 'stop here'}))
-    ex = Executor(prog, HALL, robot)
+    ex = Executor(_opening_then_stop(), HALL, robot)
     enc, t, pinged, looks = 0.0, 0.0, 0, []
     ex.on_counters(t, enc, 0.0, 0.0)
     while t < 60.0 and ex.tick() is None:
