@@ -76,7 +76,6 @@ class Belief:
     rejected: int = 0
     gated: int = 0                   # readings in a row outside the gate
     relocated: int = 0               # times the belief was widened after losing track
-    _nudge: Dict[tuple, tuple] = field(default_factory=dict, repr=False)
     _placements: Dict[tuple, tuple] = field(default_factory=dict, repr=False)
 
     @classmethod
@@ -371,7 +370,7 @@ class Belief:
         return False
 
     def _placed(self, walls: WallSet, name: str, amount: float) -> WallSet:
-        """Return ``walls`` with group ``name`` at ``amount`` (kept while amounts hold)."""
+        """Return ``walls`` with group ``name`` at ``amount`` (cached while ``walls`` lives)."""
         key = (id(walls), name, amount)
         if key not in self._placements:
             if len(self._placements) > 256:
@@ -382,13 +381,7 @@ class Belief:
 
     def _nudged(self, walls: WallSet, name: str) -> WallSet:
         """Return ``walls`` with group ``name`` moved 5 cm further (kept while amounts hold)."""
-        key = (id(walls), name)
-        if key not in self._nudge:
-            if len(self._nudge) > 8:
-                self._nudge.clear()
-            self._nudge[key] = (walls, WallSet(walls.map, {
-                **walls.amounts, name: walls.amounts.get(name, 0.0) + 0.05}))
-        return self._nudge[key][1]
+        return self._placed(walls, name, walls.amounts.get(name, 0.0) + 0.05)
 
     def relocate(self, x: float, y: float, yaw: float, sd_xy: float = 0.08,
                  sd_yaw: float = math.radians(4.0)) -> None:
