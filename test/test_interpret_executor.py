@@ -111,7 +111,7 @@ def test_no_echo_where_the_map_has_a_wall_in_reach_moves_the_belief_out_of_reach
     sure = Belief.at(BeliefSettings(), 5.0, 1.0, 0.0)
     for _ in range(3):
         assert sure.update(walls, math.inf, -math.pi / 4, 0.0).reason == 'outside the gate'
-    assert sure.relocated == 1 and sure.sd()[2] > math.radians(15)
+    assert sure.lost == 1 and sure.sd()[2] > math.radians(15)
     # ... and no echo says nothing where the map's wall is near D_max anyway
     far = Belief.at(BeliefSettings(), 5.0, 0.6, -math.pi / 2)
     assert 2.591 - 0.35 < walls.fan(5.0, 0.6, math.pi / 2, PHI, 2.591) < 2.591
@@ -164,8 +164,11 @@ def _program(until, window_contingency=True):
                          Instruction('set_drive', {'on': True}), loop], ROUTE)
 
 
-def _run(ex: Executor, robot: FakeRobot, read, seconds: float = 60.0):
-    """Advance the executor on made-up counters: 0.3 m/s straight, a reading per ping."""
+def _run(ex: Executor, robot: FakeRobot, read, seconds: float = 60.0, heads: bool = False):
+    """Advance the executor on made-up counters: 0.3 m/s straight, a reading per ping.
+
+    ``read(x)`` gives the reading at the belief's x, or ``read(x, head)`` with ``heads``.
+    """
     enc, t, pinged = 0.0, 0.0, 0
     ex.on_counters(t, enc, 0.0, 0.0)
     while t < seconds and ex.tick() is None:
@@ -174,7 +177,9 @@ def _run(ex: Executor, robot: FakeRobot, read, seconds: float = 60.0):
         ex.on_counters(t, enc, 0.0, ex.head_target)
         if robot.pings > pinged:
             pinged = robot.pings
-            ex.on_reading(Reading(t, read(ex.belief.x), ex.head_target, 2.591))
+            x = ex.belief.x
+            r = read(x, ex.head_target) if heads else read(x)
+            ex.on_reading(Reading(t, r, ex.head_target, 2.591))
     return ex.tick()
 
 
@@ -255,6 +260,27 @@ def test_a_window_passed_without_the_event_ends_in_the_contingency_and_plan_fail
     assert out.outcome == 'plan_failed' and 'without opening 1 on the left' in out.reason
     assert 6.4 < ex.position < 7.5                # ended just past the window + margin
     assert robot.commands[-1][0] == 0.0           # drive off
+
+
+def test_a_position_loop_whose_iterations_ran_out_drives_on_to_a_position_just_ahead():
+    # the last iteration ends with the belief short of the loop's position (a stop's looks
+    # moved it back): up to a metre short the robot drives on to it; further, the plan fails
+    for last, ends in ((2.2, 'stop here'), (1.5, 'iterations passed without position')):
+        robot = FakeRobot()
+        loop = Loop([Instruction('wait', {'position': last})], {'event': 'position', 'at': 3.0},
+                    (1, 1), [Instruction('fail', {'reason': 'the contingency'})], every=1.0)
+        prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                             Instruction('set_drive', {'on': True}), loop,
+                             Instruction('fail', {'reason': 'stop here'})], ROUTE)
+        said = []
+        ex = Executor(prog, HALL, robot, log=said.append)
+        out = _run(ex, robot, lambda x: 1.0)
+        assert out.outcome == 'plan_failed', out
+        if ends == 'stop here':
+            assert out.reason == 'stop here' and 3.0 <= ex.position < 3.2, (out, ex.position)
+        else:
+            assert any(ends in m for m in said), said
+            assert ex.position < 2.0, ex.position
 
 
 def test_cancel_and_collision_stop_the_robot():
@@ -370,19 +396,54 @@ def test_a_side_wall_met_at_a_slant_is_not_taken_for_the_far_wall():
     for far_at, side in ((16.0, True), (16.0, False)):
         robot = FakeRobot()
         ex = Executor(prog, LONG, robot)
-        # the side wall reads 2.5 m from x = 12 on; the far wall (moved to 16) 2.5 m before it
-        out = _run(ex, robot, lambda x: min(2.5 if side and x > 12.0 else math.inf,
-                                            far_at - x if far_at - x < 2.59 else math.inf),
-                   seconds=200.0)
+        # the side wall reads 2.5 m from x = 12 on, at its cone's edge looking ahead (not 12
+        # deg aside); the far wall (moved to 16) 2.5 m before it, at any head near ahead
+        out = _run(ex, robot,
+                   lambda x, h: min(2.5 if side and x > 12.0 and abs(h) < 0.1 else math.inf,
+                                    far_at - x if far_at - x < 2.59 else math.inf),
+                   seconds=200.0, heads=True)
         assert out.reason == 'seen', out
         seen_at = 1.0 + ex.events[0]['position']        # the route starts at x = 1
         # where the far wall came into range, or one confirming look (0.25 m) later
         assert far_at - 2.59 - 0.1 < seen_at < far_at - 2.59 + 0.5, (side, seen_at)
 
 
+def test_a_side_wall_coming_nearer_at_a_slant_is_told_from_the_far_wall_by_a_look_aside():
+    # hall_132 seeds 27 and 33: from x = 13 the robot veers 12 deg toward the south wall for
+    # 0.6 m. The cone's edge meets that wall at 1.6 m, coming nearer nearly as fast as the
+    # robot drives, where the far wall may be (it may be 2.5 m nearer than drawn). A look
+    # turned 12 deg away from the side wall reads nothing: not the far wall. The real one,
+    # at x = 19, is seen 2.59 m before it
+    until = {'event': 'far_wall', 'distance': 2.59, 'window': [8.0, 18.0]}
+    prog = _far_wall_program(until, dict(ROUTE, start_pose=(2.0, 1.6, 0.0)))
+    robot, walls, said = FakeRobot(), WallSet(LONG), []
+    ex = Executor(prog, LONG, robot, log=said.append)
+    slant = math.radians(12.0)
+
+    def truth(x):
+        veer = min(max(x - 13.0, 0.0), 0.6)
+        return 1.6 - veer * math.tan(slant), (-slant if 13.0 <= x < 13.6 else 0.0)
+
+    enc, t, pinged = 0.0, 0.0, 0
+    ex.on_counters(t, enc, 0.0, 0.0)
+    while t < 200.0 and ex.tick() is None:
+        t += 0.05
+        enc += 0.3 * 0.05 if ex.drive_on else 0.0
+        ex.on_counters(t, enc, 0.0, ex.head_target)
+        if robot.pings > pinged:
+            pinged = robot.pings
+            y, yaw = truth(ex.belief.x)
+            r = walls.fan(ex.belief.x, y, yaw + ex.head_target, PHI, 2.591)
+            ex.on_reading(Reading(t, r, ex.head_target, 2.591))
+    assert ex.outcome.reason == 'seen', ex.outcome
+    assert any('a side wall at a slant' in m for m in said), said
+    seen_at = 1.0 + ex.events[0]['position']        # the route starts at x = 1
+    assert 19.0 - 2.59 - 0.1 < seen_at < 19.0 - 2.59 + 0.5, seen_at
+
+
 def test_a_far_wall_look_awaiting_confirmation_gets_its_second_look_when_due():
     # the plan looks ahead only every metre; a look a slanted side wall could explain is
-    # confirmed by a ping 0.25 m on (the head is already there), not a metre later
+    # confirmed by a ping 0.25 m on (turned 12 deg away from that wall), not a metre later
     until = {'event': 'far_wall', 'distance': 2.59, 'window': [8.0, 18.0]}
     prog = _far_wall_program(until, dict(ROUTE, start_pose=(2.0, 1.6, 0.0)), every=1.0)
     robot = FakeRobot()
@@ -408,6 +469,7 @@ def test_a_far_wall_awaiting_its_confirming_look_is_taken_at_the_window_end():
     for read_at, seen in ((15.3, True), (14.0, False)):
         robot = FakeRobot()
         ex = Executor(prog, end, robot)
+        ex.idle_ping_every = 0.0        # no ping between the plan's looks: no second look
         # one reading of 2.5 m (the far wall, or the south wall 0.6 m off at a slant)
         out = _run(ex, robot, lambda x: 2.5 if read_at <= x < read_at + 0.1 else math.inf,
                    seconds=200.0)
@@ -721,6 +783,55 @@ def test_looks_at_a_stop_that_agree_with_the_map_relocate_nothing():
     kinds = [e['kind'] for e in ex.events]
     assert 'relocated' not in kinds and 'relocation_kept' not in kinds, kinds
     assert abs(ex.belief.yaw) < math.radians(1.0)
+
+
+def test_a_look_at_a_stop_the_filter_takes_but_far_off_the_map_relocates_too():
+    # 15 deg left of the belief: the look 45 deg right reads 1.56 m where the belief expects
+    # 1.22 m. The stop's wide heading doubt lets the filter take it; it is still 0.3 m off
+    # the map, so more looks are taken and matched, and the belief turns to the truth
+    ex = _stop_and_look_at((1.0, 1.0, math.radians(15.0)), [-math.pi / 2, -math.pi / 4])
+    kinds = [e['kind'] for e in ex.events]
+    assert 'relocated' in kinds or 'relocation_kept' in kinds, ex.events
+    moved = ex.events[[k in ('relocated', 'relocation_kept') for k in kinds].index(True)]
+    assert moved['looks'] >= 4, moved
+    assert abs(math.degrees(ex.belief.yaw) - 15.0) < 3.0, math.degrees(ex.belief.yaw)
+
+
+def test_readings_in_a_row_off_the_map_on_the_move_stop_the_robot_to_relocate():
+    # the robot really heads 25 deg left of its belief (the counters say straight on): its
+    # looks 45 deg right run along the hall past D_max where the map has the south wall at
+    # 1.2 m. Three in a row: the belief is lost. The robot stops, looks around where the map
+    # has walls, matches the looks (the filter, widened, may have turned it by then), and
+    # goes on with its belief at the truth
+    go = [Instruction('set_speed', {'speed': 0.3}), Instruction('set_drive', {'on': True})]
+    loop = Loop([Instruction('measure_distance', {'head': -math.pi / 4})], None, (0, 20), [],
+                every=0.3)
+    prog = Program('g', go + [loop, Instruction('fail', {'reason': 'stop here'})], ROUTE)
+    robot, walls = FakeRobot(), WallSet(HALL)
+    ex = Executor(prog, HALL, robot)
+    ex.room_look_every = 0.0
+    true_yaw = math.radians(25.0)
+    enc, t, pinged, stopped_at = 0.0, 0.0, 0, None
+    ex.on_counters(t, enc, 0.0, 0.0)
+    while t < 200.0 and ex.tick() is None:
+        t += 0.05
+        if ex.drive_on:
+            enc += 0.3 * 0.05
+        elif stopped_at is None and any(e['kind'] == 'lost' for e in ex.events):
+            stopped_at = enc
+        ex.on_counters(t, enc, 0.0, ex.head_target)
+        if robot.pings > pinged:
+            pinged = robot.pings
+            b = ex.belief
+            r = walls.fan(b.x, b.y, true_yaw + ex.head_target, PHI, 2.591)
+            ex.on_reading(Reading(t, r, ex.head_target, 2.591))
+    kinds = [e['kind'] for e in ex.events]
+    matched = [k for k in kinds if k in ('relocated', 'relocation_kept')]
+    assert 'lost' in kinds and matched, kinds
+    assert kinds.index('lost') < kinds.index(matched[0])
+    assert stopped_at is not None and stopped_at < 1.5, stopped_at     # it stopped early
+    assert abs(math.degrees(ex.belief.yaw) - 25.0) < 3.0, math.degrees(ex.belief.yaw)
+    assert kinds.count('lost') == 1, kinds         # matched, the looks agree again
 
 
 def test_looks_that_agree_at_the_door_approach_do_not_relocate():

@@ -76,3 +76,17 @@ def test_the_extra_looks_are_spread_apart_and_meet_walls_clear_of_their_ends():
     for h in heads:
         r = walls.fan(pose[0], pose[1], h, S.half_angle, S.d_max, S.rays)
         assert r < S.d_max - S.no_echo_margin, (h, r)
+
+
+def test_the_extra_looks_are_one_sweep_that_ends_nearest_the_head():
+    # the head turns 18 deg/s: the looks are taken in one sweep, and the sweep ends where
+    # the head was (the plan's next look is likely there), not across the body from it
+    walls = WallSet(DOOR)
+    pose = (3.0, 1.0, 0.0)
+    for head in (math.radians(120), math.radians(-100)):
+        heads = extra_looks(walls, pose, [head], S, count=4, head=head)
+        assert len(heads) >= 3, heads
+        steps = np.diff(heads)
+        assert (steps > 0).all() or (steps < 0).all(), heads      # one sweep
+        assert abs(heads[-1] - head) < abs(heads[0] - head), (head, heads)
+        assert sorted(heads) == sorted(extra_looks(walls, pose, [head], S, count=4))

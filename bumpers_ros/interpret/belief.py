@@ -42,7 +42,7 @@ class BeliefSettings:
     lost_after: int = 3              # readings in a row outside the gate: widen the belief
     uncertain_longer: float = 0.25   # m a reading into a map part not placed may be longer
     nearer_gate: float = 0.6         # m a reading of a placed wall may be nearer than believed
-    beta_max_steps: float = 4.0      # the wheel is never believed further off its counter
+    beta_max_steps: float = 6.0      # the wheel is never believed further off its counter
     edge_angle: float = math.radians(3.0)   # a cone this much wider or narrower must agree
     edge_jump: float = 0.1           # ... within this many metres, or the reading is ambiguous
     no_echo_margin: float = 0.3      # m inside D_max the map's wall must be for no echo to count
@@ -75,7 +75,8 @@ class Belief:
     corrections: int = 0
     rejected: int = 0
     gated: int = 0                   # readings in a row outside the gate
-    relocated: int = 0               # times the belief was widened after losing track
+    lost: int = 0                    # times the belief was widened after losing track
+    relocated: int = 0               # times a match of looks at rest moved it
     _placements: Dict[tuple, tuple] = field(default_factory=dict, repr=False)
 
     @classmethod
@@ -297,7 +298,7 @@ class Belief:
             self.P[3, 3] = min(self.P[3, 3] + (3 * s.step) ** 2,
                                (s.beta_max_steps * s.step) ** 2)
             self.gated = 0
-            self.relocated += 1
+            self.lost += 1
         return Correction(stamp, False, reading, predicted, 'outside the gate')
 
     def _correct(self, H: np.ndarray, S: float, innovation: float, reduction: float) -> None:

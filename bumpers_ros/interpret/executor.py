@@ -28,6 +28,8 @@ from bumpers_ros.world.map import Map
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
 EXTENSION_STEP = 0.15       # m between the looks of a loop that runs on to its window's end
 FAR_WALL_CONFIRM = 0.25     # m driven between the two looks that must both see a far wall
+FAR_WALL_AWAY = math.radians(12.0)  # the look that decides a far wall a side wall may fake
+POSITION_EXTENSION = 1.0    # m a position loop whose iterations are spent may drive on to it
 GOAL_REGAIN = 0.15          # m the goal's distance may grow by a reading before it is passed
 
 
@@ -133,7 +135,11 @@ TUNABLES: Dict[str, Tuple[Any, str]] = {
     'idle_ping_every': (0.15, 'm between pings where the head rests (0: none)'),
     'passing_openings': (True, 'openings counted on the way place the belief along it'),
     'room_look_every': (0.2, "m between looks at the goal stretch's nearer side wall (0: none)"),
-    'relocate': (True, 'a look at a stop outside the gate: look around, match all the looks'),
+    'relocate': (True, 'the belief lost (a look at a stop, or readings in a row, outside the '
+                 'gate): stop, look around, match all the looks'),
+    'relook_misfit': (0.3, 'm a look at a stop the filter takes may be off the map before more '
+                      'looks are taken and all matched'),
+    'lost_stop_every': (1.0, 'm driven at least between two stops for a belief lost on the way'),
 }
 
 
@@ -226,6 +232,8 @@ class Executor:
         self._idle_t = -math.inf
         self._door_approached: set = set()  # the doors whose approach was checked
         self._room_looked_at: Optional[float] = None
+        self._lost_seen = 0             # the belief's lost count a stop has answered
+        self._lost_stop_at = -math.inf  # odometer at the last stop for a lost belief
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
         self.path_scale = 1.0
         self._corrected_at = 0.0
@@ -352,6 +360,8 @@ class Executor:
             self._start_door_check()
         elif self._door_approach_due():
             self._start_door_approach()
+        elif self._lost_stop_due():
+            self._start_lost_stop()
         if self._goal_before_landmark():
             self.block = None
         for _ in range(200):
@@ -493,6 +503,15 @@ class Executor:
         driving and looking there, every ``EXTENSION_STEP`` m, before the contingency runs.
         """
         u = f.watch.until
+        if u.get('event') == 'position':
+            # the belief moved back (a landmark, a relocation): drive on to the position, if
+            # it is not further than a stop's correction could have moved it
+            short = float(u.get('at', 0.0)) - self.position
+            if not 0.0 < short <= POSITION_EXTENSION:
+                return None
+            f.extended = True
+            return [Instruction('set_drive', {'on': True}),
+                    Instruction('wait', {'distance': short + 0.02})]
         _, hi = _window(u)
         if hi is None or u.get('event') not in ('far_wall', 'opening') or \
                 self.position > hi + self._margin(u):
@@ -644,6 +663,11 @@ class Executor:
         elif ev == 'far_wall':
             if abs(wrap(r.head)) > math.radians(20):
                 return
+            first = w.detail.get('candidate')
+            if first is not None and first[2] is not None and \
+                    abs(wrap(r.head - first[2])) < math.radians(3):
+                self._far_wall_away_look(w, first, value, r)
+                return
             if value <= float(u.get('distance', 1.0)):
                 # the far wall, not a side wall met at a slant: where the landmark may be
                 v = self.belief.pose_at(r.stamp)
@@ -656,18 +680,59 @@ class Executor:
                 if self._slanted_side_wall(v, r.head, value):
                     # a wall across the way comes nearer as fast as the robot drives; a side
                     # wall met at a slant does not: a second look, further on, must agree. Driven
-                    # by the counters: a reading that moved the belief between them moved no wall
-                    first = w.detail.get('candidate')
+                    # by the counters: a reading that moved the belief between them moved no
+                    # wall. Met at a slant along its cone's edge, a side wall comes nearer as
+                    # fast too: then the second look turns away from it (_far_wall_candidate)
                     if first is None or self.odometer - first[1] < FAR_WALL_CONFIRM:
                         if first is None:
-                            w.detail['candidate'] = (value, self.odometer)
+                            w.detail['candidate'] = self._far_wall_candidate(v, r.head, value)
                         return
                     moved = self.odometer - first[1]
                     if abs((first[0] - value) - moved) > 0.05 + 0.3 * moved:
-                        w.detail['candidate'] = (value, self.odometer)
+                        w.detail['candidate'] = self._far_wall_candidate(v, r.head, value)
                         return
+                    if first[2] is not None:
+                        return                  # the look turned away decides
                 w.seen = True
                 w.detail = {'position': pos, 'range': value}
+
+    def _far_wall_candidate(self, v, head: float, value: float) -> tuple:
+        """Return a far-wall look a side wall may have given: (range, odometer, away, errors).
+
+        ``errors`` are the heading errors at which a side wall gives the reading; ``away`` a
+        head turned 12 or 18 deg off (None: none) from which, at each of those errors, the
+        side wall reads well apart from ``value`` while a far wall across the way still
+        reads about it (its cone's nearest ray meets it near square).
+        """
+        errors = self._side_wall_offsets(v, head, value)
+        walls, lim = self._certain_walls, self.lim
+        away = None
+        for turn in (FAR_WALL_AWAY, -FAR_WALL_AWAY, 1.5 * FAR_WALL_AWAY, -1.5 * FAR_WALL_AWAY):
+            h = wrap(head + turn)
+            if abs(h) >= math.radians(20):
+                continue
+            if all(abs(walls.fan(v[0], v[1], v[2] + h + e, lim.half_angle, lim.d_max,
+                                 lim.rays) - value) > 0.3 for e in errors):
+                away = h
+                break
+        return (value, self.odometer, away, errors)
+
+    def _far_wall_away_look(self, w: _Watch, first: tuple, value: float, r: Reading) -> None:
+        """Decide a far-wall candidate by the look turned away: the nearer explanation wins."""
+        moved = self.odometer - first[1]
+        expect = first[0] - moved
+        v, lim = self.belief.pose_at(r.stamp), self.lim
+        far = abs(value - expect) if math.isfinite(value) else math.inf
+        side = min((abs(self._certain_walls.fan(v[0], v[1], v[2] + r.head + e, lim.half_angle,
+                                                lim.d_max, lim.rays) - value)
+                    if math.isfinite(value) else 0.0 for e in first[3]), default=math.inf)
+        if far <= 0.05 + 0.03 * expect + 0.3 * moved and far < side:
+            w.seen = True
+            w.detail = {'position': self._position_at(r.stamp), 'range': value}
+            return
+        del w.detail['candidate']       # a side wall met at a slant: look on
+        self.log(f'far wall candidate ({first[0]:.2f} m) not seen turned away '
+                 f'({value:.2f} m): a side wall at a slant')
 
     def _unconfirmed_far_wall(self, w: _Watch) -> bool:
         """Take a far wall still awaiting its confirming look once its window is past.
@@ -694,6 +759,10 @@ class Executor:
         a heading a little off the belief's: the followed wall met at a slant when the
         heading has drifted.
         """
+        return bool(self._side_wall_offsets(v, head, value))
+
+    def _side_wall_offsets(self, v, head: float, value: float) -> List[float]:
+        """Return the heading errors (rad) at which a side wall reads ``value`` from ``v``."""
         if self._certain_walls is None:
             sure = [w for w in self.map.walls       # not wholly inside an uncertain group
                     if not any(all(g.contains(p) for p in w.points) for g in self.map.uncertain)]
@@ -704,13 +773,14 @@ class Executor:
         # met at a slant the range changes fast with the heading (0.5 m a degree at 2.5 m
         # and 20 deg): a fine sweep over what the heading may be off by, at most 20 deg
         reach = min(max(math.radians(10.0), 3.0 * self.belief.sd()[2]), math.radians(20.0))
+        found = []
         for d in np.linspace(-reach, reach, 2 * int(math.ceil(reach / math.radians(1.0))) + 1):
             direction = v[2] + head + d
             r = walls.fan(v[0], v[1], direction, lim.half_angle, lim.d_max, lim.rays)
             if abs(r - value) < 0.2 and walls.hit_wall(v[0], v[1], direction, lim.half_angle,
                                                        lim.d_max, lim.rays) != landmark:
-                return True
-        return False
+                found.append(float(d))
+        return found
 
     def _on_landmark_wall(self, hit: Tuple[float, float], tol: float = 1.0) -> bool:
         """Tell whether ``hit`` lies on the segment's landmark wall (a far wall the map knows)."""
@@ -1263,49 +1333,92 @@ class Executor:
                  f'{[round(math.degrees(h)) for h in heads]}')
 
     def _stop_and_look(self, looks: List[float], resumable: Tuple[str, ...],
-                       then: Sequence[Instruction] = (), doubt: bool = True) -> None:
+                       then: Sequence[Instruction] = (), doubt: bool = True,
+                       relocate: bool = False) -> None:
         """Cut the plan short: stop, home, widen the heading's doubt, look, then go on.
 
         The head swings to the first look while the robot coasts and the wheel homes; after
-        the looks (and ``then``) the plan resumes at the block it was in, if of a
-        ``resumable`` kind (a look or scan cut short is dropped).
+        the looks (matched together first if ``relocate``) and ``then`` the plan resumes at
+        the block it was in, if of a ``resumable`` kind (a look or scan cut short is dropped).
         """
         saved = self.block if self.block is not None and \
             self.block['kind'] in resumable else None
         nodes = [Instruction('set_head', {'angle': h}) for h in looks[:1]]
         nodes += [Instruction('stop'), Instruction('home_steering')]
         nodes += [Instruction('measure_distance', {'head': h}) for h in looks]
+        nodes += [Instruction('relocate')] if relocate else []
         nodes += [Instruction('steering_correction'), *then,
                   Instruction('set_drive', {'on': True})]
         if saved is not None:
             nodes.append(Instruction('resume', {'block': saved}))
         self.block = None
-        self.stack.append(_Frame(nodes, look=True))
+        self.stack.append(_Frame(nodes, look=True, relooked=relocate))
         if doubt and self.door_doubt > 0:
             self.belief.doubt_heading(self.door_doubt)
 
-    def _note_look(self, value: float, head: float, c: Correction) -> None:
-        """Keep a reading taken at rest in a stop-and-look; one outside the gate adds looks.
+    def _lost_stop_due(self) -> bool:
+        """Tell whether readings in a row outside the gate call for a stop to relocate.
 
-        A look the filter gates out at a stop says the belief is off by more than it
-        allows for: more looks spread around, then all of them matched together
-        (relocate.py), before the stop's plan goes on.
+        The filter widens a belief that keeps disagreeing with the map (Belief.lost), but
+        on the move each reading comes from another pose and a heading far off is not
+        found again that way; stopped, the looks are matched together (relocate.py).
+        """
+        lost = self.belief.lost
+        if lost <= self._lost_seen or self.outcome is not None:
+            return False
+        if not self.relocate or any(f.look for f in self.stack) or \
+                self.odometer - self._lost_stop_at < self.lost_stop_every:
+            self._lost_seen = lost          # a stop is looking already, or was just made
+            return False
+        if not self.drive_on or self.block is not None and \
+                self.block['kind'] in ('homing', 'turn', 'stop_near_wall', 'door_edge'):
+            return False                    # after the op that cannot be cut short
+        return True
+
+    def _start_lost_stop(self) -> None:
+        """Stop where the belief was lost, look where the map has walls, match the looks."""
+        self._lost_seen = self.belief.lost
+        b = self.belief
+        heads = extra_looks(self.walls, (b.x, b.y, b.yaw), [], self._relocate_settings(),
+                            count=5, head=self.head_target)
+        if len(heads) < 3:
+            return
+        self._lost_stop_at = self.odometer
+        self._stop_and_look(heads, ('position', 'travel', 'goal'), doubt=False, relocate=True)
+        self.events.append({'kind': 'lost', 'position': self.position,
+                            'looks': [round(math.degrees(h), 1) for h in heads]})
+        self.log(f'belief lost at {self.position:.2f} m: stop, look at '
+                 f'{[round(math.degrees(h)) for h in heads]}')
+
+    def _note_look(self, value: float, head: float, c: Correction) -> None:
+        """Keep a reading taken at rest in a stop-and-look; one off the map adds looks.
+
+        A look the filter gates out at a stop, or takes though it is ``relook_misfit`` off
+        the map, says the belief is off by more than it allows for: more looks spread
+        around, then all of them matched together (relocate.py), before the plan goes on.
         """
         f = self.stack[-1] if self.stack and self.stack[-1].look else None
         if f is None or self.drive_on or self.wheel_speed > 0.0:
             return
         f.looks.append(Look(head, value))
-        if not self.relocate or f.relooked or c.reason != 'outside the gate':
+        if not self.relocate or f.relooked:
             return
+        if math.isfinite(value) and math.isfinite(c.predicted):
+            off = abs(value - c.predicted)
+        else:       # no echo, or none expected: off if the other is well inside the reach
+            off = math.inf if min(value, c.predicted) < self.lim.d_max - 0.3 else 0.0
+        if c.reason != 'outside the gate' and not (c.used and off > self.relook_misfit):
+            return                      # (a wall end or a cone edge says nothing of the pose)
         f.relooked = True
         b = self.belief
         heads = extra_looks(self.walls, (b.x, b.y, b.yaw), [k.head for k in f.looks],
-                            self._relocate_settings())
+                            self._relocate_settings(), head=head)
+        # then a look where the stop had the head: the plan goes on once the head is back
         f.nodes = list(f.nodes[:f.i]) + \
             [Instruction('measure_distance', {'head': h}) for h in heads] + \
-            [Instruction('relocate'), Instruction('set_head', {'angle': head})] + \
+            [Instruction('relocate'), Instruction('measure_distance', {'head': head})] + \
             list(f.nodes[f.i:])
-        self.log(f'a look at {math.degrees(head):.0f} deg is outside the gate: look at '
+        self.log(f'a look at {math.degrees(head):.0f} deg is off the map: look at '
                  f'{[round(math.degrees(h)) for h in heads]} too')
 
     def _relocate_settings(self) -> RelocateSettings:
@@ -1543,6 +1656,9 @@ class Executor:
             first = far[-1].detail.get('candidate')
             if first is not None and abs(wrap(self.head_counter)) < math.radians(20) and \
                     self.odometer - first[1] >= FAR_WALL_CONFIRM:
+                if first[2] is not None and abs(wrap(self.head_target - first[2])) > 1e-3:
+                    self._head(first[2])        # turn away from the side wall first
+                    return
                 self._idle_t = self.now
                 self.robot.ping()
             return

@@ -11,7 +11,7 @@ heading and then the place (a brute-force correlative match), is where the robot
 from dataclasses import dataclass
 import itertools
 import math
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 from bumpers_ros.interpret.geometry import WallSet
 
@@ -111,22 +111,25 @@ def best_pose(walls: WallSet, pose: Sequence[float], looks: Sequence[Look],
 
 def extra_looks(walls: WallSet, pose: Sequence[float], taken: Sequence[float],
                 s: RelocateSettings, count: int = 4,
-                reach: float = math.radians(150.0)) -> List[float]:
+                reach: float = math.radians(150.0),
+                head: Optional[float] = None) -> List[float]:
     """Return up to ``count`` head angles whose cones meet a wall clear of its ends.
 
     Spread out: each the one furthest in angle from the looks already taken or chosen, so
-    that together the looks fix the heading and both coordinates of the place.
+    that together the looks fix the heading and both coordinates of the place. With the
+    head's angle ``head``, in the order of one sweep that ends nearest it: the head turns
+    18 deg/s, and the plan's next look is likely to be about where the head was.
     """
     x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
     candidates = []
     for deg in range(-int(math.degrees(reach)), int(math.degrees(reach)) + 1, 10):
-        head = math.radians(deg)
-        d = yaw + head
+        h = math.radians(deg)
+        d = yaw + h
         r = walls.fan(x, y, d, s.half_angle, s.d_max, s.rays)
         if r < s.d_max - s.no_echo_margin and \
                 not walls.near_corner(x, y, d, s.half_angle, s.d_max, s.rays) and \
                 walls.incidence(x, y, d, s.d_max) < math.radians(70):
-            candidates.append(head)
+            candidates.append(h)
     chosen: List[float] = []
     have = list(taken)
     while candidates and len(chosen) < count:
@@ -136,4 +139,8 @@ def extra_looks(walls: WallSet, pose: Sequence[float], taken: Sequence[float],
         chosen.append(pick)
         have.append(pick)
         candidates.remove(pick)
+    if head is not None and chosen:
+        chosen.sort()
+        if abs(head - chosen[-1]) > abs(head - chosen[0]):
+            chosen.reverse()
     return chosen
