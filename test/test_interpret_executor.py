@@ -420,22 +420,13 @@ def test_a_side_wall_coming_nearer_at_a_slant_is_told_from_the_far_wall_by_a_loo
     ex = Executor(prog, LONG, robot, log=said.append)
     slant = math.radians(12.0)
 
-    def truth(x):
+    def read(x, head):
         veer = min(max(x - 13.0, 0.0), 0.6)
-        return 1.6 - veer * math.tan(slant), (-slant if 13.0 <= x < 13.6 else 0.0)
+        yaw = -slant if 13.0 <= x < 13.6 else 0.0
+        return walls.fan(x, 1.6 - veer * math.tan(slant), yaw + head, PHI, 2.591)
 
-    enc, t, pinged = 0.0, 0.0, 0
-    ex.on_counters(t, enc, 0.0, 0.0)
-    while t < 200.0 and ex.tick() is None:
-        t += 0.05
-        enc += 0.3 * 0.05 if ex.drive_on else 0.0
-        ex.on_counters(t, enc, 0.0, ex.head_target)
-        if robot.pings > pinged:
-            pinged = robot.pings
-            y, yaw = truth(ex.belief.x)
-            r = walls.fan(ex.belief.x, y, yaw + ex.head_target, PHI, 2.591)
-            ex.on_reading(Reading(t, r, ex.head_target, 2.591))
-    assert ex.outcome.reason == 'seen', ex.outcome
+    out = _run(ex, robot, read, seconds=200.0, heads=True)
+    assert out.reason == 'seen', out
     assert any('a side wall at a slant' in m for m in said), said
     seen_at = 1.0 + ex.events[0]['position']        # the route starts at x = 1
     assert 19.0 - 2.59 - 0.1 < seen_at < 19.0 - 2.59 + 0.5, seen_at
