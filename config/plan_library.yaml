@@ -17,6 +17,8 @@ settings:
   deadline_factor: 2.0      # route deadline = factor x the route driven at SLOW
   drift_speed: fast         # Figure 2.16 bound for spacings that must hold at any speed
   look_margin: 0.1          # m off an opening's width: the look spacing
+  look_lead: 1.0            # m the looks start before an opening's window when they skip the
+                            # openings before it (counted by position)
   gap_margin: 0.2           # m each side of a gap in the followed wall
   stop_band: 0.3            # m
   goal_tolerance: 0.15      # m

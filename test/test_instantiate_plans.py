@@ -134,10 +134,12 @@ def test_second_left_gets_figure_1_10_with_spacings_from_drift_and_width():
     # several looks per wall check (Figure 1.14): a whole number of looks per check spacing
     assert check / by == pytest.approx(round(check / by), abs=1e-3) and check / by >= 2
     assert spot['requires'] == {'head': 1.5708}
-    first = seg['landmark']['openings'][0]
-    assert spot['repeat']['from'] == pytest.approx(first['bounds'][0] - first['width'] / 2)
+    # the looks start look_lead before the second corridor's window: the first, whose
+    # window ends 11 m before, is counted by position
+    first, second = seg['landmark']['openings']
+    assert spot['repeat']['from'] == pytest.approx(
+        second['bounds'][0] - second['width'] / 2 - LIBRARY.settings['look_lead'], abs=1e-3)
     until = spot['repeat']['until']
-    second = seg['landmark']['openings'][1]
     assert until['event'] == 'opening' and until['side'] == 'left' and until['n'] == 2
     assert until['window'] == pytest.approx([second['bounds'][0] - 0.95,
                                              second['bounds'][1] + 0.95], abs=1e-3)
@@ -154,6 +156,31 @@ def test_second_left_gets_figure_1_10_with_spacings_from_drift_and_width():
     assert {'precedes': ['s0-spot-corridor', 's0-turn']} in plans.problem['constraints']
     # the next segment waits for the turn
     assert tasks['s1-scan']['after'] == ['s0-turn']
+
+
+def test_the_looks_for_the_nth_opening_start_at_the_first_one_that_must_be_seen():
+    lead = LIBRARY.settings['look_lead']
+    # three_branches_right: the first two corridors (certain places) end 4.1 m and more
+    # before the third's window: counted by position, the looks start before the third's
+    r = route('three_branches_right', 'start', 'third')
+    ops = r['segments'][0]['landmark']['openings']
+    spot = by_name(instantiate(r, LIBRARY, ROBOT))['s0-spot-corridor']
+    assert spot['repeat']['from'] == pytest.approx(
+        ops[2]['bounds'][0] - ops[2]['width'] / 2 - lead, abs=1e-3)
+    assert spot['repeat']['until']['n'] == 3
+    # second_left with its first corridor moved to within 2 look_lead of the second's
+    # window: the looks must count it, and start at its window (no lead, nothing skipped)
+    r = second_left()
+    first, second = r['segments'][0]['landmark']['openings']
+    near = second['bounds'][0] - second['width'] / 2 - 2 * lead + 0.1 - first['width'] / 2
+    first['distance'], first['bounds'] = near, [near - 1.0, near]
+    spot = by_name(instantiate(r, LIBRARY, ROBOT))['s0-spot-corridor']
+    assert spot['repeat']['from'] == pytest.approx(near - 1.0 - first['width'] / 2, abs=1e-3)
+    # ... and 0.2 m further back it is counted by position: the looks start at the second's
+    first['distance'], first['bounds'] = near - 0.2, [near - 1.2, near - 0.2]
+    spot = by_name(instantiate(r, LIBRARY, ROBOT))['s0-spot-corridor']
+    assert spot['repeat']['from'] == pytest.approx(
+        second['bounds'][0] - second['width'] / 2 - lead, abs=1e-3)
 
 
 def test_wall_checks_read_the_wall_across_when_its_gaps_meet_the_cone_briefly():

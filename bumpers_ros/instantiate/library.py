@@ -22,6 +22,7 @@ SETTINGS = {           # name -> (default, low, high): SI plan settings (docs/in
     'deadline_factor': (2.0, 1.0, 100.0),     # route deadline = factor x slowest drive time
     'drift_speed': ('fast', None, None),      # Figure 2.16 bound the wall-check spacing uses
     'look_margin': (0.1, 0.0, 1.0),           # m taken off an opening's width for the look spacing
+    'look_lead': (1.0, 0.0, 5.0),             # m the looks start before an opening's window
     'gap_margin': (0.2, 0.0, 2.0),            # m added to each side of a gap in the followed wall
     'stop_band': (0.3, 0.01, 2.0),            # m between max and min stopping distance (Fig 2.15)
     'goal_tolerance': (0.15, 0.01, 1.0),      # m

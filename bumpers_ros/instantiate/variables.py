@@ -55,6 +55,26 @@ def _window(o: Mapping, start: float) -> List[float]:
     return [round(start + lo_c - half, 4), round(start + hi_c + half, 4)]
 
 
+def first_look(expected: Sequence[Mapping], lead: float) -> Optional[float]:
+    """Return where the looks for the last expected opening start (2.6.1, 5.4).
+
+    At the earliest opening that must be seen, and at every one from there on: the last
+    one, and going back each one before it whose window ends less than ``2 lead`` before the
+    next one's (the looks cannot tell the two apart). An opening well before is counted by
+    position instead (the executor counts an opening passed once the route is past its
+    bounds), and the robot drives up to the looks with wall checks alone. Looks that skip
+    openings start ``lead`` before the window, for the belief's error along the way.
+    """
+    if not expected:
+        return None
+    k = len(expected) - 1
+    while k > 0 and expected[k - 1]['window'][1] + lead > expected[k]['window'][0] - lead:
+        k -= 1
+    if k == 0:
+        return expected[0]['window'][0]
+    return expected[k]['window'][0] - lead
+
+
 def _across(wall: Mapping, point: Sequence[float]) -> Optional[float]:
     """Return the distance of a point from the followed wall's line (None without geometry)."""
     g = wall.get('geometry')
@@ -182,6 +202,10 @@ def plan_variables(route: Mapping, i: int, robot: Mapping[str, Any],
         2.0 * look_wall * math.tan(robot['half_angle'])
     check_across = lm_kind in ('opening', 'door') and lm_side != side and \
         across_gap <= settings['across_gap_max']
+    # looks abeam of the checks' wall ride along with them at no cost: they count every
+    # opening; looks across from the checks cost two head swings each: only where needed
+    looks_from = expected[0]['window'][0] if expected and check_across else \
+        first_look(expected, settings['look_lead'])
     bearing = math.asin(min(1.0, lateral / d_max))      # Figure 2.13: first sight at D_max
     scan_sign = lm_sign if lm_kind in ('opening', 'door', 'corner') else sign
     a, b = seg['entry'], seg['exit']
@@ -244,6 +268,7 @@ def plan_variables(route: Mapping, i: int, robot: Mapping[str, Any],
         'robot': {'d_max': d_max, 'radius': robot['radius'], 'speeds': dict(robot['speeds']),
                   'drift': dict(drift)},
         'opening_window': target['window'] if target else [start, start + hi_len],
+        'first_look': looks_from if looks_from is not None else start,
         'look_wall_distance': look_wall,
         'across_gap': across_gap, 'check_across': check_across,
         'course_yaw': course_yaw, 'course_distance': course_distance,

@@ -10,8 +10,9 @@
 #          reads the corridor open (its width less the cone's footprint at the wall across,
 #          less a margin: look_spacing), so no corridor is missed; several looks per
 #          wall-check spacing at FAST (Figure 1.14: two measurements per head swing), from
-#          where the first can start, until the n-th is seen, expected within its bounds;
-#          past them the contingency stops the robot;
+#          the first opening that must be seen (first_look: those well before are counted
+#          by position) until the n-th is seen, expected within its bounds; past them the
+#          contingency stops the robot;
 #   plan-turn-left          (precondition (at corridor)) (steer left) (drive on)
 #       -> turn: after spot-corridor, steer onto the next segment's path (moved to where
 #          the corridor was seen) at SLOW, so the next segment's looks go on while it turns;
@@ -21,9 +22,9 @@
 index: traverse-1f-to-3f-region
 name: follow-wall-to-nth-opening
 parameters: [region, side, wall, wall_abeam, look_angle, check_across, landmark_kind,
-             landmark_side, landmark_n, expected, opening_window, look_wall_distance,
-             opening_depth, gaps, turn_angle, turn_yaw, next_segment, look_spacing, ping_time,
-             robot, drift_budget, dl]
+             landmark_side, landmark_n, expected, opening_window, first_look,
+             look_wall_distance, opening_depth, gaps, turn_angle, turn_yaw, next_segment,
+             look_spacing, ping_time, robot, drift_budget, dl]
 monitors:
   dist_to_wall: SONAR(check_angle)
   corridors_seen: OPENINGS(landmark_side, look_wall_distance, opening_depth, opening_window)
@@ -39,12 +40,11 @@ declarations:
   hold_dist: region['wall_distance']
   check_angle: look_angle if check_across else wall_abeam
   check_side: landmark_side if check_across else side
-  first_from: opening_window[0] if landmark_n == 1 else expected[0]['window'][0]
 constraints:
   - {true: landmark_kind == 'opening'}
   - {state_requirement: follow-wall-s1, test: STATE('sensor') == check_angle}
   - {state_requirement: spot-corridor-s1, test: STATE('sensor') == look_angle}
-  - {state_requirement: spot-corridor, test: STATE('position') >= first_from}
+  - {state_requirement: spot-corridor, test: STATE('position') >= first_look}
   - {if_scheduled: spot-corridor, then: {make_finished: [follow-wall]}}
   - {follows: [turn, spot-corridor]}
   - {deadline: turn, at: dl}

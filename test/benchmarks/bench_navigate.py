@@ -199,6 +199,8 @@ def _job(args):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--seeds', type=int, default=50)
+    ap.add_argument('--first-seed', type=int, default=0,
+                    help='the seeds run are FIRST_SEED .. FIRST_SEED + SEEDS - 1')
     ap.add_argument('--routes', nargs='+', default=ROUTES, metavar='MAP:GOAL[:START]')
     ap.add_argument('--controllers', nargs='+', default=list(RUNNERS))
     ap.add_argument('--jobs', type=int, default=min(2, os.cpu_count() or 1))
@@ -228,7 +230,8 @@ def main(argv=None) -> int:
         if a.ros_goals:
             return ros_goals(a.ros_goals, a.rtf)
         return ros_seeds(a.ros_maps, a.ros_seeds, a.rtf, a.ros_jobs)
-    jobs = [(c, mp, s) for mp in a.routes for c in a.controllers for s in range(a.seeds)]
+    seeds = range(a.first_seed, a.first_seed + a.seeds)
+    jobs = [(c, mp, s) for mp in a.routes for c in a.controllers for s in seeds]
     t0 = time.time()
     results = {}
     with ProcessPoolExecutor(a.jobs, initializer=_init, initargs=(a.node_timing,)) as pool:
@@ -241,7 +244,8 @@ def main(argv=None) -> int:
         else ''
     timing = (f', at the node timing (tick {a.node_timing[0]:g} s, counters at '
               f'{a.node_timing[1]:g} Hz{lag})' if a.node_timing else '')
-    print(f'\n{a.seeds} seeds per route, pure-Python simulator{timing}, {a.jobs} processes, '
+    span = f'seeds {seeds[0]}..{seeds[-1]}' if a.first_seed else f'{a.seeds} seeds'
+    print(f'\n{span} per route, pure-Python simulator{timing}, {a.jobs} processes, '
           f'{time.time() - t0:.0f} s wall, load average {os.getloadavg()[0]:.1f}')
     print('| route | controller | success | collided | final error median m | '
           'time / (route / FAST) median | planned / (route / FAST) | sim RTF median |')
