@@ -27,7 +27,8 @@ of sim time, the counters at STATE_RATE Hz, at most once a tick; over DDS at RTF
 different run each, as over DDS.
 
 Usage: ``make bench BENCH=navigate`` or
-``.venv/bin/python test/benchmarks/bench_navigate.py [--seeds 50] [--routes second_left:lab]``.
+``.venv/bin/python test/benchmarks/bench_navigate.py [--seeds 50] [--first-seed 0] [--routes
+second_left:lab]`` (``--first-seed S``: seeds S .. S + N - 1, a second sample of a route).
 """
 
 import argparse
