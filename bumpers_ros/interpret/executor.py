@@ -14,7 +14,7 @@ upper times (section 4.6).
 
 from dataclasses import dataclass, field, replace
 import math
-from typing import Any, Callable, Dict, List, Optional, Protocol, Sequence, Tuple
+from typing import Any, Callable, Dict, List, NamedTuple, Optional, Protocol, Sequence, Tuple
 
 import numpy as np
 
@@ -108,6 +108,15 @@ class _Frame:
     look: bool = False              # a stop-and-look: its looks outlive the loop it cut short
     looks: List[Look] = field(default_factory=list)     # the readings it took at rest
     relooked: bool = False          # a look disagreed: more were added, then a relocation
+
+
+class _FarWallCandidate(NamedTuple):
+    """A far-wall look a side wall met at a slant may have given, awaiting its decision."""
+
+    range: float                # m read
+    odometer: float             # m driven when read
+    away: Optional[float]       # the head turned off the side wall that decides (None: none)
+    errors: List[float]         # heading errors (rad) at which a side wall reads ``range``
 
 
 @dataclass
@@ -664,8 +673,8 @@ class Executor:
             if abs(wrap(r.head)) > math.radians(20):
                 return
             first = w.detail.get('candidate')
-            if first is not None and first[2] is not None and \
-                    abs(wrap(r.head - first[2])) < math.radians(3):
+            if first is not None and first.away is not None and \
+                    abs(wrap(r.head - first.away)) < math.radians(3):
                 self._far_wall_away_look(w, first, value, r)
                 return
             if value <= float(u.get('distance', 1.0)):
@@ -683,21 +692,21 @@ class Executor:
                     # by the counters: a reading that moved the belief between them moved no
                     # wall. Met at a slant along its cone's edge, a side wall comes nearer as
                     # fast too: then the second look turns away from it (_far_wall_candidate)
-                    if first is None or self.odometer - first[1] < FAR_WALL_CONFIRM:
+                    if first is None or self.odometer - first.odometer < FAR_WALL_CONFIRM:
                         if first is None:
                             w.detail['candidate'] = self._far_wall_candidate(v, r.head, value)
                         return
-                    moved = self.odometer - first[1]
-                    if abs((first[0] - value) - moved) > 0.05 + 0.3 * moved:
+                    moved = self.odometer - first.odometer
+                    if abs((first.range - value) - moved) > 0.05 + 0.3 * moved:
                         w.detail['candidate'] = self._far_wall_candidate(v, r.head, value)
                         return
-                    if first[2] is not None:
+                    if first.away is not None:
                         return                  # the look turned away decides
                 w.seen = True
                 w.detail = {'position': pos, 'range': value}
 
-    def _far_wall_candidate(self, v, head: float, value: float) -> tuple:
-        """Return a far-wall look a side wall may have given: (range, odometer, away, errors).
+    def _far_wall_candidate(self, v, head: float, value: float) -> _FarWallCandidate:
+        """Return a far-wall look a side wall may have given, and how to decide it.
 
         ``errors`` are the heading errors at which a side wall gives the reading; ``away`` a
         head turned 12 or 18 deg off (None: none) from which, at each of those errors, the
@@ -715,23 +724,24 @@ class Executor:
                                  lim.rays) - value) > 0.3 for e in errors):
                 away = h
                 break
-        return (value, self.odometer, away, errors)
+        return _FarWallCandidate(value, self.odometer, away, errors)
 
-    def _far_wall_away_look(self, w: _Watch, first: tuple, value: float, r: Reading) -> None:
+    def _far_wall_away_look(self, w: _Watch, first: _FarWallCandidate, value: float,
+                            r: Reading) -> None:
         """Decide a far-wall candidate by the look turned away: the nearer explanation wins."""
-        moved = self.odometer - first[1]
-        expect = first[0] - moved
+        moved = self.odometer - first.odometer
+        expect = first.range - moved
         v, lim = self.belief.pose_at(r.stamp), self.lim
         far = abs(value - expect) if math.isfinite(value) else math.inf
         side = min((abs(self._certain_walls.fan(v[0], v[1], v[2] + r.head + e, lim.half_angle,
                                                 lim.d_max, lim.rays) - value)
-                    if math.isfinite(value) else 0.0 for e in first[3]), default=math.inf)
+                    if math.isfinite(value) else 0.0 for e in first.errors), default=math.inf)
         if far <= 0.05 + 0.03 * expect + 0.3 * moved and far < side:
             w.seen = True
             w.detail = {'position': self._position_at(r.stamp), 'range': value}
             return
         del w.detail['candidate']       # a side wall met at a slant: look on
-        self.log(f'far wall candidate ({first[0]:.2f} m) not seen turned away '
+        self.log(f'far wall candidate ({first.range:.2f} m) not seen turned away '
                  f'({value:.2f} m): a side wall at a slant')
 
     def _unconfirmed_far_wall(self, w: _Watch) -> bool:
@@ -744,11 +754,11 @@ class Executor:
         hi = _window(w.until)[1]
         if first is None or hi is None or self.position <= hi + self._margin(w.until):
             return False
-        moved = self.odometer - first[1]
+        moved = self.odometer - first.odometer
         if moved > 1.0:
             return False
-        w.detail = {'position': self.position, 'range': max(first[0] - moved, 0.0)}
-        self.log(f'far wall at the end of its window, taken unconfirmed ({first[0]:.2f} m '
+        w.detail = {'position': self.position, 'range': max(first.range - moved, 0.0)}
+        self.log(f'far wall at the end of its window, taken unconfirmed ({first.range:.2f} m '
                  f'{moved:.2f} m ago)')
         return True
 
@@ -1655,9 +1665,9 @@ class Executor:
             # its confirming one gets it as soon as it is due, not at the plan's next look
             first = far[-1].detail.get('candidate')
             if first is not None and abs(wrap(self.head_counter)) < math.radians(20) and \
-                    self.odometer - first[1] >= FAR_WALL_CONFIRM:
-                if first[2] is not None and abs(wrap(self.head_target - first[2])) > 1e-3:
-                    self._head(first[2])        # turn away from the side wall first
+                    self.odometer - first.odometer >= FAR_WALL_CONFIRM:
+                if first.away is not None and abs(wrap(self.head_target - first.away)) > 1e-3:
+                    self._head(first.away)      # turn away from the side wall first
                     return
                 self._idle_t = self.now
                 self.robot.ping()
