@@ -47,6 +47,20 @@ def test_at_the_simulator_nodes_timing_the_robot_still_reaches_the_room():
     assert gaps == {0.08}, gaps
 
 
+@pytest.mark.parametrize('seed', [64, 78])
+def test_a_corridor_the_map_is_sure_of_places_the_belief_by_its_bracket_not_its_middle(seed):
+    # at the node's timing the looks bracketing the west corridor's first opening were
+    # 0.55 m apart: its middle moved the belief 0.36 m back where it was right, the robot
+    # turned 0.4 m late into the corridor east and touched wall_h0015. The belief's own
+    # doubt (0.1 m) cut to the bracket moves it 0.1 m; a bracket from the turn into the
+    # door moves nothing
+    from bumpers_ros.interpret.robot import ControlTiming
+    m, route, doc = planned('maps/office.yaml', 'room_202', 'lobby')
+    run, ex, world = run_itinerary(m, route, doc, seed, timeout=1200, start='lobby',
+                                   timing=ControlTiming(0.04, 20.0))
+    assert_arrived(run, world, 'room_202')
+
+
 def test_hall_132_stops_before_the_far_wall_with_the_schedulers_itinerary():
     run, ex, world = drive('maps/hall_132.yaml', 'end', 4)
     far = [w for w in world.walls if w.id == 'far_wall'][0].points[0][0]

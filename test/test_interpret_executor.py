@@ -7,6 +7,7 @@ import pytest
 
 from bumpers_ros.interpret import Executor, Reading
 from bumpers_ros.interpret.belief import Belief, BeliefSettings, no_echo
+from bumpers_ros.interpret.executor import _bracket_mean
 from bumpers_ros.interpret.geometry import Polyline, WallSet
 from bumpers_ros.interpret.program import Instruction, Loop, Program
 from bumpers_ros.world.map import parse_map
@@ -584,6 +585,16 @@ def test_an_opening_the_map_is_sure_of_moves_the_belief_not_the_route():
     assert 0.45 < shifts[1] - shifts[0] < 0.75, shifts      # the looks are 0.1 m apart
 
 
+def test_an_edge_between_two_looks_moves_the_belief_by_its_doubt_cut_to_them():
+    # the belief is sure within 0.1 m: a bracket that holds no error leaves it, one wholly
+    # ahead moves it to just inside its nearer end, and a wide doubt takes the bracket's middle
+    assert _bracket_mean(-0.3, 0.3, 0.1) == pytest.approx(0.0, abs=1e-9)
+    assert 0.2 < _bracket_mean(0.2, 0.7, 0.1) < 0.3
+    assert _bracket_mean(-0.7, -0.2, 0.1) == pytest.approx(-_bracket_mean(0.2, 0.7, 0.1))
+    assert _bracket_mean(0.2, 0.7, 10.0) == pytest.approx(0.45, abs=0.01)
+    assert _bracket_mean(3.0, 3.5, 0.1) == 3.0          # far in the tail: its nearer end
+
+
 # a corridor along x, 2 m wide; a room north of it, its door a 1 m gap at x = 9.5..10.5
 DOOR = parse_map({'name': 'door', 'robot_start': [1.0, 1.0, 0.0],
                   'walls': [{'id': 'south', 'points': [[0, 0], [20, 0]]},
@@ -919,6 +930,40 @@ def test_homing_pulses_on_at_the_stop_until_the_limit_switch_closes():
             run_simulation(sim, ex, timeout=30.0)
             off[dwell] = (sim.steering.true - sim.steering.counter, sim.steering.homings)
     assert off[0.4] == (0, 1) and off[0.0][0] >= 2 and off[0.0][1] == 0, off
+
+
+def test_a_travel_cut_short_by_a_long_stop_to_look_drives_on_after_it():
+    # a check stopped the robot in the middle of a 2 m travel and looked about for over
+    # 30 s: the travel goes on from where it was, its stall clock started again (it once
+    # ended at once in 'the drive is on but the encoder does not count')
+    robot = FakeRobot()
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}),
+                         Instruction('wait', {'distance': 2.0}),
+                         Instruction('fail', {'reason': 'travelled'})], ROUTE)
+    ex = Executor(prog, HALL, robot)
+    walls, enc, t, head, stopped = WallSet(HALL), 0.0, 0.0, 0.0, None
+    ex.on_counters(t, enc, 0.0, 0.0)
+    while t < 120.0 and ex.tick() is None:
+        if stopped is None and enc > 1.0:
+            # the encoder stops counting where the check stops the robot; three swings of
+            # 180 deg at the head's 18 deg/s
+            stopped = t
+            ex._stop_and_look([math.pi, 0.0, math.pi], ('travel',), doubt=False)
+        t += 0.05
+        if ex.drive_on and not (stopped is not None and t - stopped < 0.1):
+            enc += 0.3 * 0.05
+        head += float(np.clip(ex.head_target - head, -0.05 * ex.lim.head_rate,
+                              0.05 * ex.lim.head_rate))
+        ex.on_counters(t, enc, 0.0, head)
+        if robot.pings:
+            robot.pings = 0
+            b = ex.belief
+            ex.on_reading(Reading(t, walls.fan(b.x, b.y, b.yaw + head, PHI, 2.591),
+                                  head, 2.591))
+    out = ex.tick()
+    assert out is not None and out.reason == 'travelled', out
+    assert out.time - stopped > 30.0 and 2.0 <= enc < 2.2, (out, stopped, enc)
 
 
 def test_the_executor_settings_a_user_tunes_are_checked_by_name():

@@ -31,6 +31,7 @@ FAR_WALL_CONFIRM = 0.25     # m driven between the two looks that must both see 
 FAR_WALL_AWAY = math.radians(12.0)  # the look that decides a far wall a side wall may fake
 POSITION_EXTENSION = 1.0    # m a position loop whose iterations are spent may drive on to it
 GOAL_REGAIN = 0.15          # m the goal's distance may grow by a reading before it is passed
+EDGE_SLACK = 0.05           # m an edge may lie outside its two looks (the cone, the head's error)
 
 
 class RobotInterface(Protocol):
@@ -665,7 +666,7 @@ class Executor:
                     if w.count >= int(u.get('n', 1)):
                         w.seen = True
                         w.detail = {'position': edge, 'stamp': r.stamp, 'head': r.head,
-                                    'bracketed': bracketed, 'look': pos}
+                                    'bracketed': bracketed, 'look': pos, 'closed': closed}
             elif is_closed:
                 w.open_now = False
                 w.detail['closed'] = pos
@@ -875,15 +876,30 @@ class Executor:
         if group is None:
             # no part of the map may lie elsewhere: the opening is where the map has it, and
             # the belief is what is off along the way (a guessed edge says too little)
-            if w.detail.get('bracketed') and \
-                    abs(wrap(self.belief.yaw - hd)) < math.radians(15):
+            why = '' if w.detail.get('bracketed') else 'at a guessed edge'
+            if not why:
+                c = (w.detail['closed'] - base) / self.path_scale
+                o = (w.detail['look'] - base) / self.path_scale
+                # looks from a bend (the turn into a door begun) are not along the way
+                if max(abs(wrap(path.at(c)[2] - hd)),
+                       abs(wrap(path.at(o)[2] - hd))) >= math.radians(10):
+                    why = 'from a bend'
+                elif abs(wrap(self.belief.yaw - hd)) >= math.radians(15):
+                    why = 'heading off the path'
+            if not why:
+                # the edge lies between the two looks, the belief's own doubt along the way
+                # weighs where: the mean of that doubt cut to the bracket, not its middle
+                P = self.belief.P[:2, :2]
+                t = np.array([math.cos(hd), math.sin(hd)])
+                sd = math.sqrt(max(float(t @ P @ t), 1e-6))
+                delta = _bracket_mean(c - nominal - EDGE_SLACK, o - nominal + EDGE_SLACK, sd)
+                dx, dy = delta * math.cos(hd), delta * math.sin(hd)
                 self.belief.shift(-dx, -dy)
                 self._update_position()
                 self.log(f'opening {side} seen {delta:+.2f} m from the plan: belief moved '
                          f'({-dx:+.2f}, {-dy:+.2f}) m')
             else:
-                self.log(f'opening {side} seen {delta:+.2f} m from the plan at a guessed edge: '
-                         'nothing moved')
+                self.log(f'opening {side} seen {delta:+.2f} m from the plan {why}: nothing moved')
             self.events[-1].update({'moved': [0.0, 0.0], 'group': None})
             return
         self.offset = self.offset + np.array([dx, dy])
@@ -1136,6 +1152,9 @@ class Executor:
             self._relocate()
         elif op == 'resume':            # the executor's own: back to the op a check cut short
             self.block = a['block']
+            if self.block.get('kind') == 'travel':
+                # a travel's stall clock starts again: the stop was the check's, not a stall
+                self.block['moved_at'], self.block['moved_enc'] = self.now, self.encoder
         elif op == 'door_edge':         # the executor's own: creep on until the jamb is seen
             p, u = self._turn_start[self.segment]
             bearing = math.atan2(u[1], u[0]) + _angle(a['head'])
@@ -2099,6 +2118,16 @@ def _angle(v) -> float:
     if isinstance(v, str):
         return {'left': math.pi / 2, 'right': -math.pi / 2, 'straight': 0.0}[v]
     return float(v)
+
+
+def _bracket_mean(lo: float, hi: float, sd: float) -> float:
+    """Return the mean of a normal N(0, sd) cut to [lo, hi]: an error a bracket bounds."""
+    a, b = lo / sd, hi / sd
+    mass = 0.5 * (math.erf(b / math.sqrt(2.0)) - math.erf(a / math.sqrt(2.0)))
+    if mass < 1e-9:
+        return lo if lo > 0 else hi     # far in one tail: the bracket's end nearest zero
+    dens = (math.exp(-0.5 * a * a) - math.exp(-0.5 * b * b)) / math.sqrt(2.0 * math.pi)
+    return float(np.clip(sd * dens / mass, lo, hi))
 
 
 def _window(u: Dict[str, Any]) -> Tuple[Optional[float], Optional[float]]:
