@@ -401,6 +401,10 @@ class Belief:
         self.y += dy
         self.history = [(t, v + np.array([dx, dy, 0.0, 0.0])) for t, v in self.history[-50:]]
 
+    def sd_along(self, u: np.ndarray) -> float:
+        """Return the sd (m) of the position along the unit vector ``u`` (along the way)."""
+        return math.sqrt(max(float(u @ self.P[:2, :2] @ u), 0.0))
+
     def sd(self) -> Tuple[float, float, float]:
         """Return the standard deviations of x, y and yaw."""
         d = np.sqrt(np.maximum(np.diag(self.P), 0.0))

@@ -889,9 +889,7 @@ class Executor:
             if not why:
                 # the edge lies between the two looks, the belief's own doubt along the way
                 # weighs where: the mean of that doubt cut to the bracket, not its middle
-                P = self.belief.P[:2, :2]
-                t = np.array([math.cos(hd), math.sin(hd)])
-                sd = math.sqrt(max(float(t @ P @ t), 1e-6))
+                sd = max(self.belief.sd_along(np.array([math.cos(hd), math.sin(hd)])), 1e-3)
                 delta = _bracket_mean(c - nominal - EDGE_SLACK, o - nominal + EDGE_SLACK, sd)
                 dx, dy = delta * math.cos(hd), delta * math.sin(hd)
                 self.belief.shift(-dx, -dy)
@@ -1002,9 +1000,8 @@ class Executor:
         limit = float(u.get('wall_distance', 2.0)) + float(u.get('depth', 0.5))
         base = path.start
         c, o = (closed - base) / self.path_scale, (opened - base) / self.path_scale
-        P = self.belief.P[:2, :2]
         t = np.array([math.cos(hd), math.sin(hd)])
-        gate = float(np.clip(3.0 * math.sqrt(max(float(t @ P @ t), 0.0)), 0.3, 1.0))
+        gate = float(np.clip(3.0 * self.belief.sd_along(t), 0.3, 1.0))
         first = max(c - gate, 0.0)
         # edges: where a closed look turns open (a stretch open from the first look is none)
         edges = [r0 for r0, _ in self._open_runs(self.walls, path, off, head, limit, first,
@@ -1161,9 +1158,7 @@ class Executor:
             self._head(wrap(bearing - self.belief.yaw))
             # after a long run the belief may be well ahead of the robot: creep on past the
             # turn's start by its doubt along the way (3 sd, at most door_creep) if need be
-            P = self.belief.P[:2, :2]
-            sd = math.sqrt(max(float(u @ P @ u), 0.0))
-            extra = float(np.clip(3.0 * sd - 0.3, 0.0, self.door_creep))
+            extra = float(np.clip(3.0 * self.belief.sd_along(u) - 0.3, 0.0, self.door_creep))
             self.block = {'kind': 'door_edge', 'phase': 1, 'since': self.now,
                           'head': _angle(a['head']), 'bearing': bearing, 'p': p, 'u': u,
                           'speed': self.speed, 'closed': None, 'extra': extra,
