@@ -61,6 +61,16 @@ def test_a_corridor_the_map_is_sure_of_places_the_belief_by_its_bracket_not_its_
     assert_arrived(run, world, 'room_202')
 
 
+def test_a_heading_grown_doubtful_between_doors_stops_the_robot_to_look():
+    # the turn into the corridor east lost three steering pulses; the corridor's doors on
+    # both sides left every reading out at their jambs for 2.5 m while the heading went
+    # 22 deg off, and the robot touched wall_h0015. The doubt stop looks and matches there
+    m, route, doc = planned('maps/office.yaml', 'room_202', 'lobby')
+    run, ex, world = run_itinerary(m, route, doc, 23, timeout=1200, start='lobby')
+    assert_arrived(run, world, 'room_202')
+    assert any(e['kind'] == 'lost' and e['why'] == 'doubtful' for e in ex.events), ex.events
+
+
 def test_hall_132_stops_before_the_far_wall_with_the_schedulers_itinerary():
     run, ex, world = drive('maps/hall_132.yaml', 'end', 4)
     far = [w for w in world.walls if w.id == 'far_wall'][0].points[0][0]

@@ -7,7 +7,7 @@ import pytest
 
 from bumpers_ros.interpret import Executor, Reading
 from bumpers_ros.interpret.belief import Belief, BeliefSettings, no_echo
-from bumpers_ros.interpret.executor import _bracket_mean
+from bumpers_ros.interpret.executor import _bracket_mean, TUNABLES
 from bumpers_ros.interpret.geometry import Polyline, WallSet
 from bumpers_ros.interpret.program import Instruction, Loop, Program
 from bumpers_ros.world.map import parse_map
@@ -16,6 +16,18 @@ HALL = parse_map({'name': 'hall', 'robot_start': [1.0, 1.0, 0.0],
                   'walls': [{'id': 'south', 'points': [[0, 0], [40, 0]]},
                             {'id': 'north', 'points': [[0, 3], [40, 3]]}]})
 PHI = math.radians(10)
+
+
+@pytest.fixture(autouse=True)
+def no_doubt_stops(monkeypatch):
+    """Leave out the stop for a doubtful heading but where a test asks for it.
+
+    The fakes here count perfectly and give readings of one or two walls: the filter's
+    heading doubt grows as on a robot that reads nothing, and its stops would cut short
+    what each test is about. Its own test sets ``doubt_stop_heading_deg``.
+    """
+    monkeypatch.setitem(TUNABLES, 'doubt_stop_heading_deg',
+                        (0.0, TUNABLES['doubt_stop_heading_deg'][1]))
 
 
 def test_the_cone_reads_its_nearest_ray_not_its_axis():
@@ -836,6 +848,55 @@ def test_readings_in_a_row_off_the_map_on_the_move_stop_the_robot_to_relocate():
     assert kinds.count('lost') == 1, kinds         # matched, the looks agree again
 
 
+def test_a_heading_whose_doubt_grew_too_wide_stops_the_robot_to_look_and_match():
+    # no reading on the way (as where they all fall at wall ends or door gaps): the
+    # belief's heading doubt grows with the distance driven while the robot really heads
+    # 20 deg left of it. Past doubt_stop_heading_deg, with no reading taken for
+    # doubt_stop_unread (here none at all), the robot stops, looks where the map
+    # has walls and matches the looks (the filter, its heading doubtful, takes the looks
+    # too): the belief drives on turned to the truth. With the setting 0 it drives the
+    # whole way on the doubtful heading
+    true_yaw = math.radians(20.0)
+
+    def drive(doubt):
+        go = [Instruction('set_speed', {'speed': 0.3}), Instruction('set_drive', {'on': True})]
+        prog = Program('g', go + [Instruction('wait', {'distance': 5.0}),
+                                  Instruction('fail', {'reason': 'travelled'})],
+                       dict(ROUTE, start_pose=(1.0, 0.6, 0.0)))
+        robot, walls = FakeRobot(), WallSet(HALL)
+        ex = Executor(prog, HALL, robot)
+        ex.room_look_every = ex.idle_ping_every = 0.0
+        ex.doubt_stop_heading_deg = doubt
+        x, y, t, pinged, doubt_at, after = 1.0, 0.6, 0.0, 0, None, None
+        ex.on_counters(t, 0.0, 0.0, 0.0)
+        while t < 300.0 and ex.tick() is None:
+            t += 0.05
+            if ex.drive_on:             # the wheel is straight: the truth runs on its heading
+                x, y = x + 0.015 * math.cos(true_yaw), y + 0.015 * math.sin(true_yaw)
+            if doubt_at is None and any(e['kind'] == 'lost' for e in ex.events):
+                doubt_at = math.hypot(x - 1.0, y - 0.6)
+            if after is None and ex.drive_on and ex.events and \
+                    ex.events[-1]['kind'].startswith('relocat'):
+                # driving on after the looks: the belief as the stop left it
+                after = (math.degrees(ex.belief.yaw), ex.belief.y - y)
+            ex.on_counters(t, math.hypot(x - 1.0, y - 0.6), 0.0, ex.head_target)
+            if robot.pings > pinged:
+                pinged = robot.pings
+                r = walls.fan(x, y, true_yaw + ex.head_target, PHI, 2.591)
+                ex.on_reading(Reading(t, r, ex.head_target, 2.591))
+        assert ex.outcome.reason == 'travelled', ex.outcome
+        return ex, doubt_at, after or (math.degrees(ex.belief.yaw), ex.belief.y - y)
+    ex, doubt_at, (yaw, off) = drive(15.0)
+    lost = [e for e in ex.events if e['kind'] == 'lost']
+    assert lost and lost[0]['why'] == 'doubtful' and lost[0]['heading_sd'] >= 15.0, ex.events
+    assert doubt_at is not None and doubt_at < 4.0, doubt_at
+    kinds = [e['kind'] for e in ex.events]
+    assert kinds[:2] in (['lost', 'relocated'], ['lost', 'relocation_kept']), kinds
+    assert abs(yaw - 20.0) < 5.0 and abs(off) < 0.2, (yaw, off, ex.events)
+    ex, doubt_at, (yaw, off) = drive(0.0)
+    assert doubt_at is None and abs(yaw) < 2.0 and abs(off) > 0.8, (ex.events, yaw, off)
+
+
 def test_looks_that_agree_at_the_door_approach_do_not_relocate():
     ex, _, _ = _drive_through_door(DOOR, lambda ex: (0.0, 0.0))
     kinds = [e['kind'] for e in ex.events]
@@ -967,7 +1028,7 @@ def test_a_travel_cut_short_by_a_long_stop_to_look_drives_on_after_it():
 
 
 def test_the_executor_settings_a_user_tunes_are_checked_by_name():
-    from bumpers_ros.interpret.executor import check_tunables, TUNABLES
+    from bumpers_ros.interpret.executor import check_tunables
     ex = Executor(_door_program(), DOOR, FakeRobot())
     assert all(getattr(ex, name) == default for name, (default, _) in TUNABLES.items())
     tuned = check_tunables({'door_lead': 1, 'door_check': False})

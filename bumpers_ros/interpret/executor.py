@@ -150,6 +150,10 @@ TUNABLES: Dict[str, Tuple[Any, str]] = {
     'relook_misfit': (0.3, 'm a look at a stop the filter takes may be off the map before more '
                       'looks are taken and all matched'),
     'lost_stop_every': (1.0, 'm driven at least between two stops for a belief lost on the way'),
+    'doubt_stop_heading_deg': (20.0, 'deg of heading sd past which a robot that took no '
+                               'reading for doubt_stop_unread stops to look and match the '
+                               'looks, as for a belief lost (0: never)'),
+    'doubt_stop_unread': (2.0, 'm driven with no reading the filter took, for that stop'),
 }
 
 
@@ -244,6 +248,7 @@ class Executor:
         self._room_looked_at: Optional[float] = None
         self._lost_seen = 0             # the belief's lost count a stop has answered
         self._lost_stop_at = -math.inf  # odometer at the last stop for a lost belief
+        self._read_at = 0.0             # odometer at the last reading the filter took
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
         self.path_scale = 1.0
         self._corrected_at = 0.0
@@ -333,6 +338,8 @@ class Executor:
         # inside D_max says as much (a censored reading). Wall ends and cone edges the
         # filter leaves out itself
         c = self.belief.update(self.walls, value, r.head, r.stamp, placement=self.placement_sd)
+        if c.used:
+            self._read_at = self.odometer
         self._note_look(value, r.head, c)
         self._update_position()
         for frame in self.stack:
@@ -1358,17 +1365,18 @@ class Executor:
 
     def _stop_and_look(self, looks: List[float], resumable: Tuple[str, ...],
                        then: Sequence[Instruction] = (), doubt: bool = True,
-                       relocate: bool = False) -> None:
+                       relocate: bool = False, home: bool = True) -> None:
         """Cut the plan short: stop, home, widen the heading's doubt, look, then go on.
 
-        The head swings to the first look while the robot coasts and the wheel homes; after
-        the looks (matched together first if ``relocate``) and ``then`` the plan resumes at
-        the block it was in, if of a ``resumable`` kind (a look or scan cut short is dropped).
+        The head swings to the first look while the robot coasts and the wheel homes (unless
+        not ``home``); after the looks (matched together first if ``relocate``) and ``then``
+        the plan resumes at the block it was in, if of a ``resumable`` kind (a look or scan
+        cut short is dropped).
         """
         saved = self.block if self.block is not None and \
             self.block['kind'] in resumable else None
         nodes = [Instruction('set_head', {'angle': h}) for h in looks[:1]]
-        nodes += [Instruction('stop'), Instruction('home_steering')]
+        nodes += [Instruction('stop')] + ([Instruction('home_steering')] if home else [])
         nodes += [Instruction('measure_distance', {'head': h}) for h in looks]
         nodes += [Instruction('relocate')] if relocate else []
         nodes += [Instruction('steering_correction'), *then,
@@ -1381,14 +1389,21 @@ class Executor:
             self.belief.doubt_heading(self.door_doubt)
 
     def _lost_stop_due(self) -> bool:
-        """Tell whether readings in a row outside the gate call for a stop to relocate.
+        """Tell whether the belief is lost, or its heading too doubtful, to drive on unlooked.
 
         The filter widens a belief that keeps disagreeing with the map (Belief.lost), but
         on the move each reading comes from another pose and a heading far off is not
-        found again that way; stopped, the looks are matched together (relocate.py).
+        found again that way; stopped, the looks are matched together (relocate.py). A
+        heading whose doubt grew past ``doubt_stop_heading_deg`` while no reading was taken
+        for ``doubt_stop_unread`` (all left out at wall ends and door gaps) is stopped for
+        the same way: nothing on the move will bring it back.
         """
         lost = self.belief.lost
-        if lost <= self._lost_seen or self.outcome is not None:
+        doubtful = bool(self.doubt_stop_heading_deg) and \
+            self.odometer - self._read_at >= self.doubt_stop_unread and \
+            self.belief.P[2, 2] > math.radians(self.doubt_stop_heading_deg) ** 2 and \
+            not self._in_a_window()
+        if lost <= self._lost_seen and not doubtful or self.outcome is not None:
             return False
         if not self.relocate or any(f.look for f in self.stack) or \
                 self.odometer - self._lost_stop_at < self.lost_stop_every:
@@ -1399,19 +1414,43 @@ class Executor:
             return False                    # after the op that cannot be cut short
         return True
 
+    def _in_a_window(self) -> bool:
+        """Tell whether a loop awaits its landmark here, inside the window the plan gave it.
+
+        There the loop's own looks are the search: a stop's looks in the middle of it would
+        be taken for the landmark's edges, or make the loop miss them.
+        """
+        for f in self.stack:
+            if f.watch is None or f.watch.seen:
+                continue
+            lo, hi = _window(f.watch.until)
+            if lo is not None and self.position >= lo - 0.5 and \
+                    (hi is None or self.position <= hi + self._margin(f.watch.until)):
+                return True
+        return False
+
     def _start_lost_stop(self) -> None:
         """Stop where the belief was lost, look where the map has walls, match the looks."""
+        why = 'lost' if self.belief.lost > self._lost_seen else 'doubtful'
         self._lost_seen = self.belief.lost
         b = self.belief
         heads = extra_looks(self.walls, (b.x, b.y, b.yaw), [], self._relocate_settings(),
                             count=5, head=self.head_target)
         if len(heads) < 3:
+            if why == 'doubtful':           # no walls to look at here: ask again further on
+                self._lost_stop_at = self.odometer
             return
         self._lost_stop_at = self.odometer
-        self._stop_and_look(heads, ('position', 'travel', 'goal'), doubt=False, relocate=True)
-        self.events.append({'kind': 'lost', 'position': self.position,
+        # homing costs the 33 pulses back from the left stop, and each may be lost: for a
+        # doubtful heading, only where the wheel itself is doubtful by a step or more
+        home = why == 'lost' or b.P[3, 3] >= self.lim.steer_step ** 2
+        self._stop_and_look(heads, ('position', 'travel', 'goal'), doubt=False, relocate=True,
+                            home=home)
+        self.events.append({'kind': 'lost', 'why': why, 'home': home, 'position': self.position,
+                            'heading_sd': round(math.degrees(math.sqrt(b.P[2, 2])), 1),
                             'looks': [round(math.degrees(h), 1) for h in heads]})
-        self.log(f'belief lost at {self.position:.2f} m: stop, look at '
+        self.log(f'belief {why} at {self.position:.2f} m (heading sd '
+                 f'{math.degrees(math.sqrt(b.P[2, 2])):.0f} deg): stop, look at '
                  f'{[round(math.degrees(h)) for h in heads]}')
 
     def _note_look(self, value: float, head: float, c: Correction) -> None:
