@@ -1,5 +1,6 @@
 """The executor's parts on synthetic data: sonar cone predictions, the belief, loop events."""
 
+import json
 import math
 
 import numpy as np
@@ -889,6 +890,7 @@ def test_a_heading_whose_doubt_grew_too_wide_stops_the_robot_to_look_and_match()
     ex, doubt_at, (yaw, off) = drive(15.0)
     lost = [e for e in ex.events if e['kind'] == 'lost']
     assert lost and lost[0]['why'] == 'doubtful' and lost[0]['heading_sd'] >= 15.0, ex.events
+    json.dumps(ex.events)             # the node publishes each one on /bumpers/events
     assert doubt_at is not None and doubt_at < 4.0, doubt_at
     kinds = [e['kind'] for e in ex.events]
     assert kinds[:2] in (['lost', 'relocated'], ['lost', 'relocation_kept']), kinds

@@ -1443,7 +1443,7 @@ class Executor:
         self._lost_stop_at = self.odometer
         # homing costs the 33 pulses back from the left stop, and each may be lost: for a
         # doubtful heading, only where the wheel itself is doubtful by a step or more
-        home = why == 'lost' or b.P[3, 3] >= self.lim.steer_step ** 2
+        home = bool(why == 'lost' or b.P[3, 3] >= self.lim.steer_step ** 2)
         self._stop_and_look(heads, ('position', 'travel', 'goal'), doubt=False, relocate=True,
                             home=home)
         self.events.append({'kind': 'lost', 'why': why, 'home': home, 'position': self.position,
