@@ -1368,8 +1368,8 @@ class Executor:
                        relocate: bool = False, home: bool = True) -> None:
         """Cut the plan short: stop, home, widen the heading's doubt, look, then go on.
 
-        The head swings to the first look while the robot coasts and the wheel homes (unless
-        not ``home``); after the looks (matched together first if ``relocate``) and ``then``
+        The head swings to the first look while the robot coasts and (if ``home``) the wheel
+        homes; after the looks (matched together first if ``relocate``) and ``then``
         the plan resumes at the block it was in, if of a ``resumable`` kind (a look or scan
         cut short is dropped).
         """
@@ -1446,12 +1446,12 @@ class Executor:
         home = bool(why == 'lost' or b.P[3, 3] >= self.lim.steer_step ** 2)
         self._stop_and_look(heads, ('position', 'travel', 'goal'), doubt=False, relocate=True,
                             home=home)
+        sd = math.degrees(math.sqrt(b.P[2, 2]))
         self.events.append({'kind': 'lost', 'why': why, 'home': home, 'position': self.position,
-                            'heading_sd': round(math.degrees(math.sqrt(b.P[2, 2])), 1),
+                            'heading_sd': round(sd, 1),
                             'looks': [round(math.degrees(h), 1) for h in heads]})
-        self.log(f'belief {why} at {self.position:.2f} m (heading sd '
-                 f'{math.degrees(math.sqrt(b.P[2, 2])):.0f} deg): stop, look at '
-                 f'{[round(math.degrees(h)) for h in heads]}')
+        self.log(f'belief {why} at {self.position:.2f} m (heading sd {sd:.0f} deg): stop, '
+                 f'look at {[round(math.degrees(h)) for h in heads]}')
 
     def _note_look(self, value: float, head: float, c: Correction) -> None:
         """Keep a reading taken at rest in a stop-and-look; one off the map adds looks.
