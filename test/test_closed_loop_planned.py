@@ -7,6 +7,7 @@ the instantiated problems (docs/instantiator.md, docs/interpreter.md).
 """
 
 from dataclasses import replace
+import math
 
 from interpret_fixtures import (assert_arrived, assert_turned_where_the_corridor_is, planned,
                                 run_itinerary)
@@ -69,6 +70,60 @@ def test_a_heading_grown_doubtful_between_doors_stops_the_robot_to_look():
     run, ex, world = run_itinerary(m, route, doc, 23, timeout=1200, start='lobby')
     assert_arrived(run, world, 'room_202')
     assert any(e['kind'] == 'lost' and e['why'] == 'doubtful' for e in ex.events), ex.events
+
+
+@pytest.mark.parametrize('creep', [True, False])
+def test_a_goal_the_far_wall_only_just_reaches_is_crept_to_until_the_wall_reads(
+        monkeypatch, creep):
+    # the lab lies 2.5 m before its corridor's end, inside D_max by 9 cm. The encoder read
+    # 5 % long (2.6 sd): at the goal by the counters the robot was 0.5 m short and the wall
+    # did not read. Crept on at SLOW, looking ahead, it stops where the wall reads 2.5 m. An
+    # echo of the placed corridor's east wall at a slant, 2.43 m ahead, waits for its
+    # confirming look: taken for the end wall, it ended the far wall's loop before the goal
+    from bumpers_ros.interpret.executor import TUNABLES
+    if not creep:
+        monkeypatch.setitem(TUNABLES, 'goal_creep', (0.0, TUNABLES['goal_creep'][1]))
+    run, ex, world = drive('maps/second_left.yaml', 'lab', 34)
+    g = world.places['lab']
+    err = math.hypot(run.final_truth[0] - g.x, run.final_truth[1] - g.y)
+    crept = [e for e in ex.events if e['kind'] == 'goal_creep']
+    if creep:
+        assert_arrived(run, world, 'lab', within=0.25)
+        assert crept and crept[0]['wall'] is not None and crept[0]['crept'] > 0.3, crept
+    else:
+        assert err > 0.45 and not crept, (err, crept)
+
+
+@pytest.mark.parametrize('jump', [True, False])
+def test_a_reading_that_turns_the_belief_far_after_a_turn_stops_the_robot_to_look(
+        monkeypatch, jump):
+    # the lobby's turn onto the west corridor lost a pulse and gained a knock: the robot
+    # came out of it 32 deg off toward the corridor's east wall. The first wall check,
+    # stopped, turned the belief 21 deg (still 12 off); at FAST the robot touched
+    # wall_v0001 3 s later. A reading that turns the belief that far stops it to look
+    from bumpers_ros.interpret.executor import TUNABLES
+    if not jump:
+        monkeypatch.setitem(TUNABLES, 'jump_stop_deg', (0.0, TUNABLES['jump_stop_deg'][1]))
+    m, route, doc = planned('maps/office.yaml', 'room_202', 'lobby')
+    run, ex, world = run_itinerary(m, route, doc, 98, timeout=1200, start='lobby')
+    stops = [e for e in ex.events if e['kind'] == 'lost' and e['why'] == 'jump']
+    if jump:
+        assert_arrived(run, world, 'room_202')
+        assert stops, ex.events
+    else:
+        assert run.outcome.outcome == 'collided' and not stops, run.outcome
+
+
+def test_looks_that_fit_no_pose_near_the_belief_are_matched_over_a_wider_search():
+    # through the door of room_202 the heading went 37 deg off and the place 0.6 m: the
+    # stop's five looks fit no pose within the match's reach (0.3 m, 45 deg from a 30 deg
+    # prior), and the robot ended 1.0 m from the goal. Searched wide, every heading's
+    # places, they fit the true pose
+    m, route, doc = planned('maps/office.yaml', 'room_202', 'lobby')
+    run, ex, world = run_itinerary(m, route, doc, 28, timeout=1200, start='lobby')
+    assert_arrived(run, world, 'room_202', within=0.3)
+    moved = [e for e in ex.events if e['kind'] == 'relocated' and abs(e['turned']) > 30.0]
+    assert moved and moved[0]['looks'] >= 5, [e for e in ex.events if 'relocat' in e['kind']]
 
 
 def test_hall_132_stops_before_the_far_wall_with_the_schedulers_itinerary():

@@ -21,14 +21,15 @@ PHI = math.radians(10)
 
 @pytest.fixture(autouse=True)
 def no_doubt_stops(monkeypatch):
-    """Leave out the stop for a doubtful heading but where a test asks for it.
+    """Leave out the stops for a doubtful heading and a jump but where a test asks for one.
 
     The fakes here count perfectly and give readings of one or two walls: the filter's
-    heading doubt grows as on a robot that reads nothing, and its stops would cut short
-    what each test is about. Its own test sets ``doubt_stop_heading_deg``.
+    heading doubt grows as on a robot that reads nothing, its first readings then turn it
+    far, and those stops would cut short what each test is about. The doubt stop's own
+    test sets ``doubt_stop_heading_deg``; the jump stop's is a closed-loop one.
     """
-    monkeypatch.setitem(TUNABLES, 'doubt_stop_heading_deg',
-                        (0.0, TUNABLES['doubt_stop_heading_deg'][1]))
+    for name in ('doubt_stop_heading_deg', 'jump_stop_deg'):
+        monkeypatch.setitem(TUNABLES, name, (0.0, TUNABLES[name][1]))
 
 
 def test_the_cone_reads_its_nearest_ray_not_its_axis():
@@ -99,6 +100,28 @@ def test_a_reading_with_a_jamb_at_its_cone_edge_is_not_used():
     plain = Belief.at(BeliefSettings(), 2.0, 2.0, 0.0)
     r = walls.fan(2.0, 2.0, math.radians(60), PHI, 2.591)
     assert plain.update(walls, r + 0.01, math.radians(60), 0.0).used
+
+
+def test_a_reading_that_two_walls_in_the_cone_may_give_is_not_used():
+    # hall_132's end: the cone at -35 deg meets the far wall (1.66 m) and the followed wall
+    # (1.69 m) near their corner. The reading of 1.30 m was the followed wall's, the heading
+    # 5 deg off; the step taken on the far wall's return turned the belief 20 deg the other
+    # way and moved it 0.45 m off the wall, and the robot steered into it. Away from the
+    # corner the same reading of the followed wall alone corrects the heading
+    m = parse_map({'name': 'end', 'robot_start': [2.0, 2.0, 0.0],
+                   'walls': [{'id': 'south', 'points': [[1, 1], [21.5, 1]]},
+                             {'id': 'north', 'points': [[1, 5], [21.5, 5]]},
+                             {'id': 'far', 'points': [[21.5, 1], [21.5, 5]]}]})
+    walls, head = WallSet(m), math.radians(-34.6)
+    returns = walls.returns_by_wall(19.89, 1.95, math.radians(10.5) + head, PHI, 2.591)
+    assert set(returns) == {'south', 'far'}, returns
+    b = Belief.at(BeliefSettings(), 19.89, 1.95, math.radians(10.5), sd_yaw=math.radians(15))
+    c = b.update(walls, 1.30, head, 0.0)
+    assert not c.used and c.reason == 'two walls in the cone', c
+    assert (b.x, b.y, b.yaw) == (19.89, 1.95, math.radians(10.5))
+    alone = Belief.at(BeliefSettings(), 10.0, 1.95, math.radians(10.5), sd_yaw=math.radians(15))
+    assert alone.update(walls, 1.45, head, 0.0).used
+    assert math.degrees(alone.yaw) < 8.0, math.degrees(alone.yaw)
 
 
 def test_no_echo_where_the_map_has_a_wall_in_reach_moves_the_belief_out_of_reach():
@@ -1095,3 +1118,27 @@ def test_a_look_pings_when_the_head_is_due_not_when_late_counters_say_so():
             pinged_at = t
             ex.on_reading(Reading(t, 1.0, head, 2.591))
     assert pinged_at is not None and 4.9 <= pinged_at <= 5.2, pinged_at      # was 8 s
+
+
+def test_a_far_wall_look_whose_cone_the_map_has_on_another_wall_moves_no_belief():
+    # rooms_hall_l_turn's leg end: the look that saw the end wall was 11.5 deg aside, where
+    # the believed cone met the leg's side wall first; its return moved the belief 0.24 m
+    # back along the beam, and the robot stopped 0.6 m past the goal. Only a look whose
+    # believed cone meets the landmark wall first places the belief by it
+    end = parse_map({'name': 'end', 'robot_start': [2.0, 2.5, 0.0],
+                     'walls': [{'id': 'south', 'points': [[1, 0], [19, 0]]},
+                               {'id': 'north', 'points': [[1, 5], [19, 5]]},
+                               {'id': 'far', 'points': [[19, 0], [19, 5]]}]})
+    seg = dict(ROUTE['segments'][0], length=15.0, max_length=16.0, wall_distance=2.5,
+               wall={'id': 'south', 'geometry': [[1, 0], [19, 0]]},
+               entry={'x': 2.0, 'y': 2.5, 'yaw': 0.0}, exit={'x': 17.0, 'y': 2.5, 'yaw': 0.0},
+               landmark={'kind': 'far_wall', 'wall': {'id': 'far',
+                                                      'geometry': [[19, 0], [19, 5]]}})
+    route = dict(ROUTE, segments=[seg], start_pose=(2.0, 2.5, 0.0), goal=(17.0, 2.5))
+    until = {'event': 'far_wall', 'distance': 2.59, 'window': [10.0, 18.0]}
+    for y, head, moves in ((4.2, math.radians(20.0), False), (2.5, 0.0, True)):
+        ex = Executor(_far_wall_program(until, route), end, FakeRobot())
+        ex.belief.x, ex.belief.y = 17.2, y
+        ex._anchor_wall(1.6 if moves else 1.8, head)
+        assert (abs(ex.belief.x - 17.4) < 0.01) if moves else ex.belief.x == 17.2, \
+            (y, ex.belief.x)

@@ -39,6 +39,7 @@ class BeliefSettings:
     sonar_model: float = 0.03        # m sd added for the head error and the map's tolerance
     gate: float = 3.0                # innovation gate, standard deviations
     gate_floor: float = 0.15         # ... but at least this many metres
+    two_wall_margin: float = 0.15    # m: two walls across in the cone read within it: ambiguous
     lost_after: int = 3              # readings in a row outside the gate: widen the belief
     uncertain_longer: float = 0.25   # m a reading into a map part not placed may be longer
     nearer_gate: float = 0.6         # m a reading of a placed wall may be nearer than believed
@@ -250,9 +251,37 @@ class Belief:
             gate = max(gate, s.nearer_gate)
         if abs(innovation) > gate:
             return self._gated(stamp, reading, predicted)
+        if self._two_walls(walls, past, head, predicted, innovation):
+            self.rejected += 1
+            return Correction(stamp, False, reading, predicted, 'two walls in the cone')
         self.gated = 0
         self._correct(H, S, innovation, S)
         return Correction(stamp, True, reading, predicted)
+
+    def _two_walls(self, walls: WallSet, past: np.ndarray, head: float, predicted: float,
+                   innovation: float) -> bool:
+        """Tell whether a wall across the predicted one, in the cone, reads about as it does.
+
+        The step is linear about one wall's return; where a second wall at an angle to it
+        (a hallway's end and its side wall near their corner) returns within
+        ``two_wall_margin`` of it, a reading further off than that may be either one's, and
+        the step, taken on the one, can turn the belief tens of degrees to make that one
+        read it. A wall in line with the predicted one (a piece of the same wall between
+        doors) reads as it does.
+        """
+        s = self.settings
+        if abs(innovation) <= s.two_wall_margin:
+            return False
+        returns = walls.returns_by_wall(past[0], past[1], past[2] + head, s.half_angle,
+                                        s.d_max, s.rays)
+        if len(returns) < 2:
+            return False
+        _, along = min(returns.values())
+        for r, d in returns.values():
+            across = abs(math.remainder(d - along, math.pi)) > math.radians(20.0)
+            if across and abs(r - predicted) <= s.two_wall_margin:
+                return True
+        return False
 
     def _no_echo(self, walls: WallSet, past: np.ndarray, head: float, stamp: float,
                  reading: float, predicted: float, H: np.ndarray, S: float) -> Correction:

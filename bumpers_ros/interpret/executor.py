@@ -28,6 +28,7 @@ from bumpers_ros.world.map import Map
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
 EXTENSION_STEP = 0.15       # m between the looks of a loop that runs on to its window's end
 FAR_WALL_CONFIRM = 0.25     # m driven between the two looks that must both see a far wall
+WIDE_LOOKS = 5              # looks a stop needs for its match to search wide (_relocate)
 FAR_WALL_AWAY = math.radians(12.0)  # the look that decides a far wall a side wall may fake
 POSITION_EXTENSION = 1.0    # m a position loop whose iterations are spent may drive on to it
 GOAL_REGAIN = 0.15          # m the goal's distance may grow by a reading before it is passed
@@ -154,6 +155,12 @@ TUNABLES: Dict[str, Tuple[Any, str]] = {
                                'reading for doubt_stop_unread stops to look and match the '
                                'looks, as for a belief lost (0: never)'),
     'doubt_stop_unread': (2.0, 'm driven with no reading the filter took, for that stop'),
+    'jump_stop_deg': (20.0, 'deg one reading (not a look at a stop) may turn the belief before '
+                      'the robot stops to look and match the looks, as for a belief lost '
+                      '(0: never)'),
+    'goal_creep': (0.6, 'm at most a goal a little before a far wall the sonar only just '
+                   'reaches is crept past, at SLOW and looking ahead, until that wall reads '
+                   "the goal's distance (0: none)"),
 }
 
 
@@ -207,7 +214,7 @@ class Executor:
         self.anchored_segment = -1
         self.amounts: Dict[str, float] = {}
         self.placement_sd: Dict[str, float] = {}    # how well each amount is known (m)
-        self._certain_walls: Optional[WallSet] = None   # the walls of no uncertain group
+        self._certain_walls: Optional[Tuple[Optional[tuple], WallSet]] = None  # _side_walls
         self.stack: List[_Frame] = [_Frame(program.body)]
         self.now: Optional[float] = None
         self.t0: Optional[float] = None
@@ -247,6 +254,7 @@ class Executor:
         self._door_approached: set = set()  # the doors whose approach was checked
         self._room_looked_at: Optional[float] = None
         self._lost_seen = 0             # the belief's lost count a stop has answered
+        self._jumped = False            # a reading turned the belief by jump_stop_deg
         self._lost_stop_at = -math.inf  # odometer at the last stop for a lost belief
         self._read_at = 0.0             # odometer at the last reading the filter took
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
@@ -337,9 +345,13 @@ class Executor:
         # heading the turn's lost pulses have changed; no echo where the map has a wall well
         # inside D_max says as much (a censored reading). Wall ends and cone edges the
         # filter leaves out itself
+        yaw = self.belief.yaw
         c = self.belief.update(self.walls, value, r.head, r.stamp, placement=self.placement_sd)
         if c.used:
             self._read_at = self.odometer
+            if self.jump_stop_deg and \
+                    abs(wrap(self.belief.yaw - yaw)) >= math.radians(self.jump_stop_deg):
+                self._jumped = True
         self._note_look(value, r.head, c)
         self._update_position()
         for frame in self.stack:
@@ -350,6 +362,14 @@ class Executor:
             # the last line of defence: a wall right ahead whatever the plan says
             self._finish('plan_failed', f'a wall {value:.2f} m ahead: stopped short of it')
             return
+        b = self.block
+        if b and b.get('kind') == 'goal' and b.get('wall') is not None and \
+                abs(wrap(r.head)) < math.radians(20) and value <= float(b['wall']) + 0.02:
+            b['wall_read'] = value          # the far wall at the goal's distance, or nearer
+            if b.get('creep_until') is not None:
+                b['pinged'] = -math.inf
+        elif b and b.get('kind') == 'goal' and b.get('creep_until') is not None:
+            b['pinged'] = -math.inf         # a reading back: the next ping at once
         if self.block and self.block.get('kind') in ('measure', 'stop_near_wall', 'scan',
                                                      'door_edge'):
             self.block['reading'] = value
@@ -624,17 +644,38 @@ class Executor:
             return False
         if not self._at_goal(0.05):
             return False
+        wall, creep = self._goal_wall()
+        if wall <= self.lim.d_max - self.belief.settings.no_echo_margin:
+            return False        # the wall reads from the goal: not read, the robot is short
+        self.log(f'at the goal before the far wall ({self.position:.2f} m): the route ends here'
+                 + (f'; creep on up to {creep:.2f} m for the wall ({wall:.2f} m from the goal)'
+                    if creep else ''))
+        self.events.append({'kind': 'goal_before_far_wall', 'position': self.position,
+                            'wall': round(wall, 3) if math.isfinite(wall) else None,
+                            'creep': creep})
+        args = {'tolerance': 0.05}
+        if creep:
+            args.update({'wall': wall, 'creep': creep})
+        self.stack = [_Frame([Instruction('goal', args)])]
+        return True
+
+    def _goal_wall(self) -> Tuple[float, float]:
+        """Return the wall ahead of the goal (m from it, inf: none) and how far to creep for it.
+
+        A wall the sonar reaches from a little past the goal, not from the goal itself (within
+        ``no_echo_margin`` of D_max), places the stop along the way better than the counters
+        do: at the goal by the belief with no reading of it, the robot creeps on until the
+        wall reads the goal's distance, at most ``goal_creep`` (0: no creep).
+        """
         gx, gy = self.goal_point()
         lim = self.lim
         heading = self.path.at(self.path.project(gx, gy)[0])[2] if self.path else \
             self.belief.yaw
-        if self.walls.fan(gx, gy, heading, lim.half_angle, lim.d_max, lim.rays) <= \
-                lim.d_max - self.belief.settings.no_echo_margin:
-            return False        # the wall reads from the goal: not read, the robot is short
-        self.log(f'at the goal before the far wall ({self.position:.2f} m): the route ends here')
-        self.events.append({'kind': 'goal_before_far_wall', 'position': self.position})
-        self.stack = [_Frame([Instruction('goal', {'tolerance': 0.05})])]
-        return True
+        wall = self.walls.fan(gx, gy, heading, lim.half_angle, 2.0 * lim.d_max, lim.rays)
+        sure = lim.d_max - self.belief.settings.no_echo_margin
+        creep = self.goal_creep if sure < wall and wall - self.goal_creep < lim.d_max - 0.05 \
+            else 0.0
+        return wall, creep
 
     def _through_door(self) -> bool:
         """Tell whether the belief is in the gap of the door the current course turns into."""
@@ -711,7 +752,7 @@ class Executor:
                     if first.away is not None:
                         return                  # the look turned away decides
                 w.seen = True
-                w.detail = {'position': pos, 'range': value}
+                w.detail = {'position': pos, 'range': value, 'head': r.head, 'stamp': r.stamp}
 
     def _far_wall_candidate(self, v, head: float, value: float) -> _FarWallCandidate:
         """Return a far-wall look a side wall may have given, and how to decide it.
@@ -722,7 +763,7 @@ class Executor:
         reads about it (its cone's nearest ray meets it near square).
         """
         errors = self._side_wall_offsets(v, head, value)
-        walls, lim = self._certain_walls, self.lim
+        walls, lim = self._side_walls(), self.lim
         away = None
         for turn in (FAR_WALL_AWAY, -FAR_WALL_AWAY, 1.5 * FAR_WALL_AWAY, -1.5 * FAR_WALL_AWAY):
             h = wrap(head + turn)
@@ -741,12 +782,14 @@ class Executor:
         expect = first.range - moved
         v, lim = self.belief.pose_at(r.stamp), self.lim
         far = abs(value - expect) if math.isfinite(value) else math.inf
-        side = min((abs(self._certain_walls.fan(v[0], v[1], v[2] + r.head + e, lim.half_angle,
-                                                lim.d_max, lim.rays) - value)
+        walls = self._side_walls()
+        side = min((abs(walls.fan(v[0], v[1], v[2] + r.head + e, lim.half_angle, lim.d_max,
+                                  lim.rays) - value)
                     if math.isfinite(value) else 0.0 for e in first.errors), default=math.inf)
         if far <= 0.05 + 0.03 * expect + 0.3 * moved and far < side:
             w.seen = True
-            w.detail = {'position': self._position_at(r.stamp), 'range': value}
+            w.detail = {'position': self._position_at(r.stamp), 'range': value,
+                        'head': r.head, 'stamp': r.stamp}
             return
         del w.detail['candidate']       # a side wall met at a slant: look on
         self.log(f'far wall candidate ({first.range:.2f} m) not seen turned away '
@@ -779,15 +822,31 @@ class Executor:
         """
         return bool(self._side_wall_offsets(v, head, value))
 
+    def _side_walls(self) -> WallSet:
+        """Return the walls a look ahead may meet at a slant: those the map is sure of.
+
+        Those of no uncertain group; and where the route's goal lies before the far wall at
+        the edge of the sonar's reach (the robot creeps to it, ``_goal_wall``), those of the
+        groups a landmark placed too: there a far wall taken early ends the search before
+        the goal, and the corridor the robot turned into, placed by its opening, explains
+        such echoes (its side wall met at a slant).
+        """
+        placed = self.segments and self._goal_wall()[1] > 0
+        key = tuple(sorted(self.amounts.items())) if placed else None
+        if self._certain_walls is None or self._certain_walls[0] != key:
+            sure = [w for w in self.map.walls
+                    if not any(all(g.contains(p) for p in w.points) and
+                               (key is None or g.name not in self.amounts)
+                               for g in self.map.uncertain)]
+            self._certain_walls = (key, WallSet(replace(self.map, walls=tuple(sure)),
+                                                self.amounts if placed else None))
+        return self._certain_walls[1]
+
     def _side_wall_offsets(self, v, head: float, value: float) -> List[float]:
         """Return the heading errors (rad) at which a side wall reads ``value`` from ``v``."""
-        if self._certain_walls is None:
-            sure = [w for w in self.map.walls       # not wholly inside an uncertain group
-                    if not any(all(g.contains(p) for p in w.points) for g in self.map.uncertain)]
-            self._certain_walls = WallSet(replace(self.map, walls=tuple(sure)))
         seg = self.segments[self.segment] if self.segments else {}
         landmark = ((seg.get('landmark') or {}).get('wall') or {}).get('id')
-        walls, lim = self._certain_walls, self.lim
+        walls, lim = self._side_walls(), self.lim
         # met at a slant the range changes fast with the heading (0.5 m a degree at 2.5 m
         # and 20 deg): a fine sweep over what the heading may be off by, at most 20 deg
         reach = min(max(math.radians(10.0), 3.0 * self.belief.sd()[2]), math.radians(20.0))
@@ -853,7 +912,8 @@ class Executor:
         if ev == 'opening' and not w.detail.get('through_door'):
             self._anchor_opening(w)
         elif ev == 'far_wall' and 'range' in w.detail:
-            self._anchor_wall(float(w.detail['range']))
+            self._anchor_wall(float(w.detail['range']), w.detail.get('head'),
+                              w.detail.get('stamp'))
 
     def _anchor_opening(self, w: _Watch) -> None:
         """Landmark seen: move the rest of the route by how far it lies from the plan (2.6.1)."""
@@ -924,19 +984,36 @@ class Executor:
         self.log(f'opening {side} seen {delta:+.2f} m from the plan: route moved '
                  f'({dx:+.2f}, {dy:+.2f}) m{moved}')
 
-    def _anchor_wall(self, reading: float) -> None:
-        """Move a wall seen ahead where the map has it elsewhere, and what moves with it."""
-        v = self.belief.state
-        direction = v[2] + self.head_counter
+    def _anchor_wall(self, reading: float, head: Optional[float] = None,
+                     stamp: Optional[float] = None) -> None:
+        """Move a wall seen ahead where the map has it elsewhere, and what moves with it.
+
+        ``head`` and ``stamp``: the reading's (default: the head now, the belief now).
+        """
+        v = self.belief.state if stamp is None else self.belief.pose_at(stamp)
+        direction = v[2] + (self.head_counter if head is None else head)
         c, sn = math.cos(direction), math.sin(direction)
         hit = (v[0] + reading * c, v[1] + reading * sn)
         group = self._group_at(hit)
         if group is None:
             # a wall the map is sure of: the belief is what is off, along the beam (a reading
-            # at D_max's edge is no echo to the filter, so the event moves it)
+            # at D_max's edge is no echo to the filter, so the event moves it); not where the
+            # believed cone meets a wall's end or the landmark wall is not its nearest return:
+            # the expected reading is then another wall's, or jumps with a degree of heading
             lim = self.lim
             expected = self.walls.fan(v[0], v[1], direction, lim.half_angle, 2.0 * lim.d_max,
                                       lim.rays)
+            seg = self.segments[self.segment] if self.segments else {}
+            landmark = ((seg.get('landmark') or {}).get('wall') or {}).get('id')
+            wall = self.walls.hit_wall(v[0], v[1], direction, lim.half_angle, 2.0 * lim.d_max,
+                                       lim.rays)
+            if landmark and wall != landmark or \
+                    self.walls.near_corner(v[0], v[1], direction, lim.half_angle,
+                                           2.0 * lim.d_max, lim.rays) or \
+                    self.belief.at_cone_edge(self.walls, v, direction - v[2], expected):
+                self.log(f'wall ahead at {reading:.2f} m: the map has a wall end or another '
+                         'wall there, belief not moved')
+                return
             delta = expected - reading
             if math.isfinite(expected) and abs(delta) <= 1.0:
                 self.belief.shift(delta * c, delta * sn)
@@ -1137,7 +1214,8 @@ class Executor:
                           'yaw': a.get('yaw'), 'angle': a.get('angle')}
         elif op == 'goal':
             self.block = {'kind': 'goal', 'since': self.now,
-                          'tolerance': float(a.get('tolerance', 0.05))}
+                          'tolerance': float(a.get('tolerance', 0.05)),
+                          'wall': a.get('wall'), 'creep': float(a.get('creep', 0.0))}
         elif op == 'scan':
             lo, hi = _angle(a['from']), _angle(a['to'])
             step = abs(float(a.get('step', math.radians(30)))) or math.radians(30)
@@ -1251,7 +1329,36 @@ class Executor:
                              f'{math.degrees(float(b["target"])):.0f} deg')
                 return True
             return False
+        if kind == 'goal' and b.get('creep_until') is not None:
+            if b.get('wall_read') or self.odometer >= b['creep_until'] or not self.drive_on:
+                self.log(f'crept {self.odometer - b["creep_from"]:.2f} m past the goal: '
+                         + (f'the wall reads {b["wall_read"]:.2f} m' if b.get('wall_read')
+                            else 'no wall read'))
+                self.events.append({'kind': 'goal_creep', 'position': self.position,
+                                    'crept': round(self.odometer - b['creep_from'], 3),
+                                    'wall': b.get('wall_read')})
+                # at the goal by the wall (or past it: the first look ahead came late), or
+                # the creep spent past the goal by the counters: the robot stops here
+                self._drive(False)
+                b.update({'kind': 'wait', 'creep_until': None, 'wall': None,
+                          'until': self.now + self.speed / max(self.lim.coast_deceleration,
+                                                               1e-3) * 1.3})
+                return False
+            if self.now - b.get('pinged', -math.inf) > 0.3:
+                b['pinged'] = self.now
+                self.robot.ping()
+            return False
         if kind == 'goal':
+            if self._at_goal(b['tolerance']) and b.get('wall') is not None and \
+                    not b.get('wall_read') and b['creep'] > 0:
+                # the counters say the goal; the far wall does not read yet: on at SLOW,
+                # looking ahead, until it reads the goal's distance (or the creep is spent)
+                b['creep_until'] = self.odometer + b['creep']
+                b['creep_from'] = self.odometer
+                self._head(0.0)
+                self.speed = self.lim.speeds[0]
+                self._drive(True)
+                return False
             if self._at_goal(b['tolerance']):
                 self._drive(False)
                 b['kind'] = 'wait'
@@ -1396,18 +1503,24 @@ class Executor:
         found again that way; stopped, the looks are matched together (relocate.py). A
         heading whose doubt grew past ``doubt_stop_heading_deg`` while no reading was taken
         for ``doubt_stop_unread`` (all left out at wall ends and door gaps) is stopped for
-        the same way: nothing on the move will bring it back.
+        the same way: nothing on the move will bring it back. So is a reading (not a stop's
+        look) that turned the belief by ``jump_stop_deg`` or more: a heading that far off (a turn
+        at FAST that lost a pulse or two) is likely off by more still, closing on a wall.
         """
         lost = self.belief.lost
         doubtful = bool(self.doubt_stop_heading_deg) and \
             self.odometer - self._read_at >= self.doubt_stop_unread and \
             self.belief.P[2, 2] > math.radians(self.doubt_stop_heading_deg) ** 2 and \
             not self._in_a_window()
-        if lost <= self._lost_seen and not doubtful or self.outcome is not None:
+        if self._jumped and self._in_a_window():
+            self._jumped = False            # the loop's own looks there: as for the doubt
+        if lost <= self._lost_seen and not doubtful and not self._jumped or \
+                self.outcome is not None:
             return False
         if not self.relocate or any(f.look for f in self.stack) or \
                 self.odometer - self._lost_stop_at < self.lost_stop_every:
             self._lost_seen = lost          # a stop is looking already, or was just made
+            self._jumped = False
             return False
         if not self.drive_on or self.block is not None and \
                 self.block['kind'] in ('homing', 'turn', 'stop_near_wall', 'door_edge'):
@@ -1431,13 +1544,15 @@ class Executor:
 
     def _start_lost_stop(self) -> None:
         """Stop where the belief was lost, look where the map has walls, match the looks."""
-        why = 'lost' if self.belief.lost > self._lost_seen else 'doubtful'
+        why = 'lost' if self.belief.lost > self._lost_seen else \
+            'jump' if self._jumped else 'doubtful'
         self._lost_seen = self.belief.lost
+        self._jumped = False
         b = self.belief
         heads = extra_looks(self.walls, (b.x, b.y, b.yaw), [], self._relocate_settings(),
                             count=5, head=self.head_target)
         if len(heads) < 3:
-            if why == 'doubtful':           # no walls to look at here: ask again further on
+            if why != 'lost':               # no walls to look at here: ask again further on
                 self._lost_stop_at = self.odometer
             return
         self._lost_stop_at = self.odometer
@@ -1496,6 +1611,18 @@ class Executor:
         b, s = self.belief, self._relocate_settings()
         pose, score, here = best_pose(self.walls, (b.x, b.y, b.yaw), f.looks, s)
         taken = here - score >= s.better
+        wide = False
+        if not taken and score >= s.cap and len(f.looks) >= WIDE_LOOKS:
+            # a look still unexplained: the pose may lie beyond the search's reach (a heading
+            # lost by 30-40 deg in a turn carries the place half a metre off as well); every
+            # heading's places searched, with enough looks that a wrong pose cannot fit them
+            # all (four fit one 14 deg the wrong way at second_left's corridor mouth)
+            w = replace(s, yaw_reach=math.radians(60.0), yaw_step=math.radians(5.0),
+                        yaws_kept=25, xy_reach=0.9, xy_step=0.15,
+                        prior_yaw=math.radians(45.0), prior_xy=0.6)
+            far_pose, far_score, far_here = best_pose(self.walls, (b.x, b.y, b.yaw), f.looks, w)
+            if far_here - far_score >= s.better and far_score < s.cap:
+                pose, score, here, taken, wide = far_pose, far_score, far_here, True, True
         dx, dy, dyaw = pose[0] - b.x, pose[1] - b.y, wrap(pose[2] - b.yaw)
         self.events.append({'kind': 'relocated' if taken else 'relocation_kept',
                             'moved': [round(dx, 3), round(dy, 3)],
@@ -1505,7 +1632,8 @@ class Executor:
         if taken:
             b.relocate(*pose)
             self._update_position()
-        self.log(f'{len(f.looks)} looks matched: misfit {here:.1f} -> {score:.1f}, '
+        self.log(f'{len(f.looks)} looks matched{" (searched wide)" if wide else ""}: '
+                 f'misfit {here:.1f} -> {score:.1f}, '
                  f'{"moved" if taken else "kept"} ({dx:+.2f}, {dy:+.2f}) m, '
                  f'{math.degrees(dyaw):+.1f} deg')
 

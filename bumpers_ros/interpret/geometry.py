@@ -7,7 +7,7 @@ way the sonar measures it (the nearest return inside the cone, not along its axi
 
 from dataclasses import dataclass
 import math
-from typing import List, Mapping, Optional, Sequence, Tuple
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
@@ -85,6 +85,22 @@ class WallSet:
         """Return the id of the wall of the cone's nearest return (None: no return)."""
         _, t, i = self._cone(x, y, direction, half_angle, reach, rays)
         return self.ids[int(self.last_edge[i])] if math.isfinite(t[i]) else None
+
+    def returns_by_wall(self, x: float, y: float, direction: float, half_angle: float,
+                        reach: float, rays: int = 21) -> Dict[str, Tuple[float, float]]:
+        """Return, for each wall some ray of the cone meets first, its return and direction.
+
+        The return is the wall's nearest (m); the direction (rad, modulo pi) is that of the
+        edge that gives it.
+        """
+        _, t, _ = self._cone(x, y, direction, half_angle, reach, rays)
+        out: Dict[str, Tuple[float, float]] = {}
+        for r, e in zip(t, self.last_edge):
+            wid = self.ids[int(e)]
+            if math.isfinite(r) and (wid not in out or r < out[wid][0]):
+                dx, dy = self.b[int(e)] - self.a[int(e)]
+                out[wid] = (float(r), math.atan2(dy, dx) % math.pi)
+        return out
 
     def fan_edge(self, x: float, y: float, direction: float, half_angle: float,
                  reach: float, rays: int = 21) -> Tuple[float, Optional[int]]:
