@@ -510,9 +510,8 @@ def test_a_far_wall_awaiting_its_confirming_look_is_taken_at_the_window_end():
             assert out.outcome == 'plan_failed' and 'without far_wall' in out.reason, out
 
 
-def test_a_far_wall_the_map_is_sure_of_moves_the_belief_to_it():
-    # the belief runs 1 m ahead of the robot; the far wall (no uncertain group) is read at
-    # D_max's edge, where the filter takes no echo: the event moves the belief back
+def _sure_far_wall():
+    """Return a hallway whose far wall (x = 19) is sure, and a far-wall program along it."""
     end = parse_map({'name': 'end', 'robot_start': [2.0, 2.5, 0.0],
                      'walls': [{'id': 'south', 'points': [[1, 0], [19, 0]]},
                                {'id': 'north', 'points': [[1, 5], [19, 5]]},
@@ -524,7 +523,13 @@ def test_a_far_wall_the_map_is_sure_of_moves_the_belief_to_it():
                                                       'geometry': [[19, 0], [19, 5]]}})
     route = dict(ROUTE, segments=[seg], start_pose=(2.0, 2.5, 0.0), goal=(17.0, 2.5))
     until = {'event': 'far_wall', 'distance': 2.59, 'window': [10.0, 18.0]}
-    prog = _far_wall_program(until, route)
+    return end, _far_wall_program(until, route)
+
+
+def test_a_far_wall_the_map_is_sure_of_moves_the_belief_to_it():
+    # the belief runs 1 m ahead of the robot; the far wall (no uncertain group) is read at
+    # D_max's edge, where the filter takes no echo: the event moves the belief back
+    end, prog = _sure_far_wall()
     robot = FakeRobot()
     ex = Executor(prog, end, robot)
     out = _run(ex, robot, lambda x: 19.0 - (x - 1.0) if 2.545 <= 19.0 - (x - 1.0) < 2.59
@@ -1125,19 +1130,9 @@ def test_a_far_wall_look_whose_cone_the_map_has_on_another_wall_moves_no_belief(
     # the believed cone met the leg's side wall first; its return moved the belief 0.24 m
     # back along the beam, and the robot stopped 0.6 m past the goal. Only a look whose
     # believed cone meets the landmark wall first places the belief by it
-    end = parse_map({'name': 'end', 'robot_start': [2.0, 2.5, 0.0],
-                     'walls': [{'id': 'south', 'points': [[1, 0], [19, 0]]},
-                               {'id': 'north', 'points': [[1, 5], [19, 5]]},
-                               {'id': 'far', 'points': [[19, 0], [19, 5]]}]})
-    seg = dict(ROUTE['segments'][0], length=15.0, max_length=16.0, wall_distance=2.5,
-               wall={'id': 'south', 'geometry': [[1, 0], [19, 0]]},
-               entry={'x': 2.0, 'y': 2.5, 'yaw': 0.0}, exit={'x': 17.0, 'y': 2.5, 'yaw': 0.0},
-               landmark={'kind': 'far_wall', 'wall': {'id': 'far',
-                                                      'geometry': [[19, 0], [19, 5]]}})
-    route = dict(ROUTE, segments=[seg], start_pose=(2.0, 2.5, 0.0), goal=(17.0, 2.5))
-    until = {'event': 'far_wall', 'distance': 2.59, 'window': [10.0, 18.0]}
+    end, prog = _sure_far_wall()
     for y, head, moves in ((4.2, math.radians(20.0), False), (2.5, 0.0, True)):
-        ex = Executor(_far_wall_program(until, route), end, FakeRobot())
+        ex = Executor(prog, end, FakeRobot())
         ex.belief.x, ex.belief.y = 17.2, y
         ex._anchor_wall(1.6 if moves else 1.8, head)
         assert (abs(ex.belief.x - 17.4) < 0.01) if moves else ex.belief.x == 17.2, \
