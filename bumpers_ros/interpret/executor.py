@@ -363,13 +363,10 @@ class Executor:
             self._finish('plan_failed', f'a wall {value:.2f} m ahead: stopped short of it')
             return
         b = self.block
-        if b and b.get('kind') == 'goal' and b.get('wall') is not None and \
-                abs(wrap(r.head)) < math.radians(20) and value <= float(b['wall']) + 0.02:
-            b['wall_read'] = value          # the far wall at the goal's distance, or nearer
-            if b.get('creep_until') is not None:
-                b['pinged'] = -math.inf
-        elif b and b.get('kind') == 'goal' and b.get('creep_until') is not None:
-            b['pinged'] = -math.inf         # a reading back: the next ping at once
+        if b and b.get('kind') == 'goal' and b.get('wall') is not None:
+            if abs(wrap(r.head)) < math.radians(20) and value <= float(b['wall']) + 0.02:
+                b['wall_read'] = value      # the far wall at the goal's distance, or nearer
+            b['pinged'] = -math.inf         # a reading back: a creep pings again at once
         if self.block and self.block.get('kind') in ('measure', 'stop_near_wall', 'scan',
                                                      'door_edge'):
             self.block['reading'] = value
@@ -1350,7 +1347,7 @@ class Executor:
             return False
         if kind == 'goal':
             if self._at_goal(b['tolerance']) and b.get('wall') is not None and \
-                    not b.get('wall_read') and b['creep'] > 0:
+                    not b.get('wall_read'):
                 # the counters say the goal; the far wall does not read yet: on at SLOW,
                 # looking ahead, until it reads the goal's distance (or the creep is spent)
                 b['creep_until'] = self.odometer + b['creep']
@@ -1617,9 +1614,10 @@ class Executor:
             # lost by 30-40 deg in a turn carries the place half a metre off as well); every
             # heading's places searched, with enough looks that a wrong pose cannot fit them
             # all (four fit one 14 deg the wrong way at second_left's corridor mouth)
-            w = replace(s, yaw_reach=math.radians(60.0), yaw_step=math.radians(5.0),
-                        yaws_kept=25, xy_reach=0.9, xy_step=0.15,
-                        prior_yaw=math.radians(45.0), prior_xy=0.6)
+            reach, step = math.radians(60.0), math.radians(5.0)
+            w = replace(s, yaw_reach=reach, yaw_step=step,
+                        yaws_kept=2 * int(round(reach / step)) + 1,     # every heading
+                        xy_reach=0.9, xy_step=0.15, prior_yaw=math.radians(45.0), prior_xy=0.6)
             far_pose, far_score, far_here = best_pose(self.walls, (b.x, b.y, b.yaw), f.looks, w)
             if far_here - far_score >= s.better and far_score < s.cap:
                 pose, score, here, taken, wide = far_pose, far_score, far_here, True, True
