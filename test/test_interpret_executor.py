@@ -8,7 +8,7 @@ import pytest
 
 from bumpers_ros.interpret import Executor, Reading
 from bumpers_ros.interpret.belief import Belief, BeliefSettings, no_echo
-from bumpers_ros.interpret.executor import _bracket_mean, TUNABLES
+from bumpers_ros.interpret.executor import _bracket_mean, _FarWallCandidate, TUNABLES
 from bumpers_ros.interpret.geometry import Polyline, WallSet
 from bumpers_ros.interpret.program import Instruction, Loop, Program
 from bumpers_ros.world.map import parse_map
@@ -568,6 +568,43 @@ def test_a_goal_reached_before_its_far_wall_ends_the_route_there():
         else:                           # the goal moves with the wall: the loop goes on
             assert out.reason == 'seen', out
             assert ex.belief.x > 18.0, ex.belief.x
+
+
+def test_a_far_wall_look_at_the_goal_stops_the_robot_when_a_side_wall_is_the_less_likely():
+    # second_left seed 6 at the node's timing: the belief ran 0.4 m behind; the look ahead
+    # read the end wall at 2.35 m (the lab 2.50 m from it), but a side wall met 10 deg off
+    # could give it too, and while that waited for its second look the robot drove on
+    # 0.25 m past. Taken as the wall (0.35 m behind is under 2 sds along; 10 deg off is over
+    # 2 sds of heading), the belief moves and the robot stops; a side wall 2 deg off (under
+    # one sd) is the likelier, and a reading further than the goal's says nothing yet
+    seg = dict(ROUTE['segments'][0], length=15.0, max_length=16.0, wall_distance=1.5,
+               wall={'id': 'south', 'geometry': [[1, 1], [19, 1]]},
+               entry={'x': 2.0, 'y': 2.5, 'yaw': 0.0}, exit={'x': 17.0, 'y': 2.5, 'yaw': 0.0},
+               landmark={'kind': 'far_wall', 'wall': {'id': 'far',
+                                                      'geometry': [[19, 1], [19, 5]]}})
+    world = parse_map({'name': 'end', 'robot_start': [2.0, 2.5, 0.0],
+                       'walls': [{'id': 'south', 'points': [[1, 1], [19, 1]]},
+                                 {'id': 'north', 'points': [[1, 5], [19, 5]]},
+                                 {'id': 'far', 'points': [[19, 1], [19, 5]]}]})
+    route = dict(ROUTE, segments=[seg], start_pose=(2.0, 2.5, 0.0), goal=(16.5, 2.5))
+    until = {'event': 'far_wall', 'distance': 2.59, 'window': [10.0, 18.0]}
+    for reading, slant_deg, stops in ((2.35, 10.0, True), (2.35, 2.0, False),
+                                      (2.56, 10.0, False)):
+        ex = Executor(_far_wall_program(until, route), world, FakeRobot())
+        ex.on_counters(0.0, 0.0, 0.0, 0.0)
+        ex.tick()
+        b = ex.belief
+        b.history.clear()
+        b.x, b.y, b.yaw = 16.3, 2.5, 0.0
+        b.P[:3, :3] = np.diag([0.2 ** 2, 0.2 ** 2, math.radians(4.5) ** 2])
+        first = _FarWallCandidate(reading, ex.odometer, None, [math.radians(slant_deg)])
+        assert ex._far_wall_at_goal(first, 0.0, 0.0) is stops, (reading, slant_deg)
+        if stops:
+            assert b.x == pytest.approx(19.0 - reading, abs=0.02), b.x
+            assert ex.stack[-1].nodes[0].op == 'goal'
+            assert ex.events[-1]['kind'] == 'far_wall_at_goal'
+        else:
+            assert b.x == 16.3 and not any(e['kind'] == 'far_wall_at_goal' for e in ex.events)
 
 
 def test_a_far_wall_not_placed_yet_does_not_move_the_belief():

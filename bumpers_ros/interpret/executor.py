@@ -741,6 +741,8 @@ class Executor:
                     if first is None or self.odometer - first.odometer < FAR_WALL_CONFIRM:
                         if first is None:
                             w.detail['candidate'] = self._far_wall_candidate(v, r.head, value)
+                            self._far_wall_at_goal(w.detail['candidate'], r.head,
+                                                   r.stamp)
                         return
                     moved = self.odometer - first.odometer
                     if abs((first.range - value) - moved) > 0.05 + 0.3 * moved:
@@ -750,6 +752,42 @@ class Executor:
                         return                  # the look turned away decides
                 w.seen = True
                 w.detail = {'position': pos, 'range': value, 'head': r.head, 'stamp': r.stamp}
+
+    def _far_wall_at_goal(self, first: _FarWallCandidate, head: float, stamp: float) -> bool:
+        """End the route at a far-wall look that, taken as the wall, puts the robot past the goal.
+
+        Where the goal lies just before a far wall at the edge of the sonar's reach (the
+        creep's geometry, ``_goal_wall``), a look a side wall may have given waits for its
+        confirming look while the robot drives on past the goal. Read at the goal's distance
+        from the wall or nearer, it is taken as the wall when that is the likelier of the
+        two: the belief behind along the beam by fewer of its sds than the heading must be
+        off, in sds, for a side wall to give it. The belief then moves along the beam and the
+        robot stops at the goal.
+        """
+        if not self.segments or not first.errors:
+            return False
+        wall, creep = self._goal_wall()
+        if not creep or first.range > wall + 0.02:
+            return False
+        v, lim = self.belief.pose_at(stamp), self.lim
+        d = v[2] + head
+        expected = self.walls.fan(v[0], v[1], d, lim.half_angle, 2.0 * lim.d_max, lim.rays)
+        u = np.array([math.cos(d), math.sin(d)])
+        behind = expected - first.range
+        if not math.isfinite(expected) or behind < 0.0:
+            return False
+        slant = min(abs(e) for e in first.errors) / max(self.belief.sd()[2], 1e-6)
+        if behind / max(self.belief.sd_along(u), 1e-6) >= slant:
+            return False
+        self.belief.shift(behind * u[0], behind * u[1])
+        self._update_position()
+        self.events.append({'kind': 'far_wall_at_goal', 'position': self.position,
+                            'range': round(first.range, 3), 'moved': round(behind, 3)})
+        self.log(f'far wall look at {first.range:.2f} m, the goal {wall:.2f} m from it: '
+                 f'belief moved {behind:+.2f} m along the beam, stop at the goal')
+        self.stack = [_Frame([Instruction('goal', {'tolerance': 0.05})])]
+        self.block = None
+        return True
 
     def _far_wall_candidate(self, v, head: float, value: float) -> _FarWallCandidate:
         """Return a far-wall look a side wall may have given, and how to decide it.
