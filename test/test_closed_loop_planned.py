@@ -94,6 +94,29 @@ def test_a_goal_the_far_wall_only_just_reaches_is_crept_to_until_the_wall_reads(
         assert err > 0.45 and not crept, (err, crept)
 
 
+@pytest.mark.parametrize('taken', [True, False])
+def test_a_far_wall_look_at_the_goals_distance_stops_the_robot_at_the_goal(monkeypatch, taken):
+    # at the node's timing the belief ran 0.41 m behind on the way to the lab; the look ahead
+    # read the end wall 2.35 m off, nearer than the lab's 2.50 m, but a side wall met 10 deg
+    # off could give it too, and waiting for its confirming look the robot drove on past the
+    # lab and stopped 0.50 m from it. The side wall the less likely, the look stops it there
+    from bumpers_ros.interpret.executor import Executor
+    from bumpers_ros.interpret.robot import ControlTiming
+    if not taken:
+        monkeypatch.setattr(Executor, '_far_wall_at_goal', lambda self, *args: False)
+    m, route, doc = planned('maps/second_left.yaml', 'lab')
+    run, ex, world = run_itinerary(m, route, doc, 6, timeout=1200,
+                                   timing=ControlTiming(0.04, 20.0))
+    g = world.places['lab']
+    err = math.hypot(run.final_truth[0] - g.x, run.final_truth[1] - g.y)
+    stopped = [e for e in ex.events if e['kind'] == 'far_wall_at_goal']
+    if taken:
+        assert_arrived(run, world, 'lab', within=0.3)
+        assert stopped and stopped[0]['moved'] > 0.3, stopped
+    else:
+        assert err > 0.45 and not stopped, (err, stopped)
+
+
 @pytest.mark.parametrize('jump', [True, False])
 def test_a_reading_that_turns_the_belief_far_after_a_turn_stops_the_robot_to_look(
         monkeypatch, jump):
