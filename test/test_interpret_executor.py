@@ -539,26 +539,32 @@ def test_a_far_wall_the_map_is_sure_of_moves_the_belief_to_it():
     assert abs(ex.belief.x - truth) < 0.3, (ex.belief.x, truth)
 
 
+def _goal_before_far_wall(goal):
+    """Return a hallway whose far wall (x = 19) is sure, and a far-wall program to ``goal``."""
+    seg = dict(ROUTE['segments'][0], length=15.0, max_length=16.0, wall_distance=1.5,
+               wall={'id': 'south', 'geometry': [[1, 1], [19, 1]]},
+               entry={'x': 2.0, 'y': 2.5, 'yaw': 0.0}, exit={'x': 17.0, 'y': 2.5, 'yaw': 0.0},
+               landmark={'kind': 'far_wall', 'wall': {'id': 'far',
+                                                      'geometry': [[19, 1], [19, 5]]}})
+    sure = parse_map({'name': 'end', 'robot_start': [2.0, 2.5, 0.0],
+                      'walls': [{'id': 'south', 'points': [[1, 1], [19, 1]]},
+                                {'id': 'north', 'points': [[1, 5], [19, 5]]},
+                                {'id': 'far', 'points': [[19, 1], [19, 5]]}]})
+    route = dict(ROUTE, segments=[seg], start_pose=(2.0, 2.5, 0.0), goal=goal)
+    until = {'event': 'far_wall', 'distance': 2.59, 'window': [10.0, 18.0]}
+    return sure, _far_wall_program(until, route)
+
+
 def test_a_goal_reached_before_its_far_wall_ends_the_route_there():
     # second_left's lab lies 2.5 m before its corridor's end, about D_max: a far wall read
     # late (over DDS) came after the goal, and the program ended past it. Where the goal's
     # place is known and the wall lies beyond the sonar's sure reach from it, the robot
     # stops at it; where the goal moves with the wall, it drives on (and where the wall
     # reads from the goal it drives on too: the test above, the belief 1 m ahead)
-    seg = dict(ROUTE['segments'][0], length=15.0, max_length=16.0, wall_distance=1.5,
-               wall={'id': 'south', 'geometry': [[1, 1], [19, 1]]},
-               entry={'x': 2.0, 'y': 2.5, 'yaw': 0.0}, exit={'x': 17.0, 'y': 2.5, 'yaw': 0.0},
-               landmark={'kind': 'far_wall', 'wall': {'id': 'far',
-                                                      'geometry': [[19, 1], [19, 5]]}})
-    until = {'event': 'far_wall', 'distance': 2.59, 'window': [10.0, 18.0]}
-    sure = parse_map({'name': 'end', 'robot_start': [2.0, 2.5, 0.0],
-                      'walls': [{'id': 'south', 'points': [[1, 1], [19, 1]]},
-                                {'id': 'north', 'points': [[1, 5], [19, 5]]},
-                                {'id': 'far', 'points': [[19, 1], [19, 5]]}]})
+    sure = _goal_before_far_wall((15.0, 2.5))[0]
     for world, goal, far_at in ((sure, (15.0, 2.5), 19.0), (LONG, (17.5, 2.5), 21.0)):
-        route = dict(ROUTE, segments=[seg], start_pose=(2.0, 2.5, 0.0), goal=goal)
         robot = FakeRobot()
-        ex = Executor(_far_wall_program(until, route), world, robot)
+        ex = Executor(_goal_before_far_wall(goal)[1], world, robot)
         out = _run(ex, robot, lambda x: far_at - x if far_at - x < 2.59 else math.inf,
                    seconds=200.0)
         if world is sure:               # the wall (read from x = 16.4 on) comes after it
@@ -577,20 +583,10 @@ def test_a_far_wall_look_at_the_goal_stops_the_robot_when_a_side_wall_is_the_les
     # 0.25 m past. Taken as the wall (0.35 m behind is under 2 sds along; 10 deg off is over
     # 2 sds of heading), the belief moves and the robot stops; a side wall 2 deg off (under
     # one sd) is the likelier, and a reading further than the goal's says nothing yet
-    seg = dict(ROUTE['segments'][0], length=15.0, max_length=16.0, wall_distance=1.5,
-               wall={'id': 'south', 'geometry': [[1, 1], [19, 1]]},
-               entry={'x': 2.0, 'y': 2.5, 'yaw': 0.0}, exit={'x': 17.0, 'y': 2.5, 'yaw': 0.0},
-               landmark={'kind': 'far_wall', 'wall': {'id': 'far',
-                                                      'geometry': [[19, 1], [19, 5]]}})
-    world = parse_map({'name': 'end', 'robot_start': [2.0, 2.5, 0.0],
-                       'walls': [{'id': 'south', 'points': [[1, 1], [19, 1]]},
-                                 {'id': 'north', 'points': [[1, 5], [19, 5]]},
-                                 {'id': 'far', 'points': [[19, 1], [19, 5]]}]})
-    route = dict(ROUTE, segments=[seg], start_pose=(2.0, 2.5, 0.0), goal=(16.5, 2.5))
-    until = {'event': 'far_wall', 'distance': 2.59, 'window': [10.0, 18.0]}
+    world, prog = _goal_before_far_wall((16.5, 2.5))
     for reading, slant_deg, stops in ((2.35, 10.0, True), (2.35, 2.0, False),
                                       (2.56, 10.0, False)):
-        ex = Executor(_far_wall_program(until, route), world, FakeRobot())
+        ex = Executor(prog, world, FakeRobot())
         ex.on_counters(0.0, 0.0, 0.0, 0.0)
         ex.tick()
         b = ex.belief
