@@ -653,8 +653,12 @@ class Executor:
         args = {'tolerance': 0.05}
         if creep:
             args.update({'wall': wall, 'creep': creep})
-        self.stack = [_Frame([Instruction('goal', args)])]
+        self._end_at_goal(args)
         return True
+
+    def _end_at_goal(self, args: Dict[str, Any]) -> None:
+        """Drop what the plan had left: the program ends with the 'goal' op (``args``) here."""
+        self.stack = [_Frame([Instruction('goal', args)])]
 
     def _goal_wall(self) -> Tuple[float, float]:
         """Return the wall ahead of the goal (m from it, inf: none) and how far to creep for it.
@@ -785,7 +789,7 @@ class Executor:
                             'range': round(first.range, 3), 'moved': round(behind, 3)})
         self.log(f'far wall look at {first.range:.2f} m, the goal {wall:.2f} m from it: '
                  f'belief moved {behind:+.2f} m along the beam, stop at the goal')
-        self.stack = [_Frame([Instruction('goal', {'tolerance': 0.05})])]
+        self._end_at_goal({'tolerance': 0.05})
         self.block = None
         return True
 
