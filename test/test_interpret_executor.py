@@ -910,6 +910,53 @@ def test_readings_in_a_row_off_the_map_on_the_move_stop_the_robot_to_relocate():
     assert kinds.count('lost') == 1, kinds         # matched, the looks agree again
 
 
+def test_stops_whose_looks_no_pose_explains_end_the_run_rather_than_drive_on_lost():
+    # the robot is not in the hall it believes: the true walls are 1.5 m right and 2.0 m
+    # left where the map has 1.0 m and 2.0 m (as a belief gone up a corridor while the
+    # robot drove on down the hallway), so no place across the hall fits both. Its looks
+    # at the lost stop fit no pose near the belief, even searched wide: it drives on and
+    # stops again, and a second stop in a row whose looks no pose explains ends the run
+    # plan_failed, the robot stopped, rather than drive on to claim an arrival. With
+    # unexplained_stops 0 it drives on to the program's end
+    truth = WallSet(parse_map({'name': 'wider', 'robot_start': [1.0, 1.0, 0.0],
+                               'walls': [{'id': 'south', 'points': [[0, -0.5], [40, -0.5]]},
+                                         {'id': 'north', 'points': [[0, 3], [40, 3]]}]}))
+
+    def drive(stops):
+        go = [Instruction('set_speed', {'speed': 0.3}), Instruction('set_drive', {'on': True})]
+        loop = Loop([Instruction('measure_distance', {'head': -math.pi / 4})], None, (0, 40),
+                    [], every=0.3)
+        prog = Program('g', go + [loop, Instruction('fail', {'reason': 'travelled'})], ROUTE)
+        robot = FakeRobot()
+        ex = Executor(prog, HALL, robot)
+        ex.room_look_every = 0.0
+        ex.unexplained_stops = stops
+        enc, t, pinged = 0.0, 0.0, 0
+        ex.on_counters(t, enc, 0.0, 0.0)
+        while t < 400.0 and ex.tick() is None:
+            t += 0.05
+            if ex.drive_on:
+                enc += 0.3 * 0.05
+            ex.on_counters(t, enc, 0.0, ex.head_target)
+            if robot.pings > pinged:
+                pinged = robot.pings
+                r = truth.fan(1.0 + enc, 1.0, ex.head_target, PHI, 2.591)
+                ex.on_reading(Reading(t, r, ex.head_target, 2.591))
+        return ex, enc
+    ex, enc = drive(2)
+    matched = [e for e in ex.events if e['kind'] in ('relocated', 'relocation_kept')]
+    assert len(matched) == 2 and all(e['unexplained'] and e['looks'] >= 5 for e in matched), \
+        ex.events
+    lost = [e['why'] for e in ex.events if e['kind'] == 'lost']
+    assert lost == ['lost', 'unexplained'], lost
+    assert ex.outcome.outcome == 'plan_failed' and 'fit no pose' in ex.outcome.reason, \
+        ex.outcome
+    assert not ex.drive_on and enc < 3.0, enc
+    json.dumps(ex.events)             # the node publishes each one on /bumpers/events
+    ex, enc = drive(0)
+    assert ex.outcome.reason == 'travelled', ex.outcome
+
+
 def test_a_heading_whose_doubt_grew_too_wide_stops_the_robot_to_look_and_match():
     # no reading on the way (as where they all fall at wall ends or door gaps): the
     # belief's heading doubt grows with the distance driven while the robot really heads
@@ -1094,13 +1141,15 @@ def test_the_executor_settings_a_user_tunes_are_checked_by_name():
     from bumpers_ros.interpret.executor import check_tunables
     ex = Executor(_door_program(), DOOR, FakeRobot())
     assert all(getattr(ex, name) == default for name, (default, _) in TUNABLES.items())
-    tuned = check_tunables({'door_lead': 1, 'door_check': False})
-    assert tuned == {'door_lead': 1.0, 'door_check': False}
+    tuned = check_tunables({'door_lead': 1, 'door_check': False, 'unexplained_stops': 3.0})
+    assert tuned == {'door_lead': 1.0, 'door_check': False, 'unexplained_stops': 3}
+    assert isinstance(tuned['unexplained_stops'], int)
     for values, words in (({'home_dwell': -0.1}, 'home_dwell: -0.1 must be a number >= 0'),
                           ({'door_lead': float('nan')}, 'door_lead: nan must be'),
                           ({'door_lead': 'far'}, "door_lead: 'far' must be a number"),
                           ({'door_creep': True}, 'door_creep: True must be a number'),
                           ({'door_check': 1}, 'door_check: 1 must be true or false'),
+                          ({'unexplained_stops': 1.5}, 'unexplained_stops: 1.5 must be a whole'),
                           ({'door_leed': 0.6}, 'door_leed: not a setting')):
         with pytest.raises(ValueError, match=words.replace('(', r'\(')):
             check_tunables(values)

@@ -158,6 +158,8 @@ TUNABLES: Dict[str, Tuple[Any, str]] = {
     'jump_stop_deg': (20.0, 'deg one reading (not a look at a stop) may turn the belief before '
                       'the robot stops to look and match the looks, as for a belief lost '
                       '(0: never)'),
+    'unexplained_stops': (2, 'stops in a row whose looks no pose near the belief explains '
+                          'before the run ends plan_failed, lost (0: never)'),
     'goal_creep': (0.6, 'm at most a goal a little before a far wall the sonar only just '
                    'reaches is crept past, at SLOW and looking ahead, until that wall reads '
                    "the goal's distance (0: none)"),
@@ -182,6 +184,10 @@ def check_tunables(values: Dict[str, Any]) -> Dict[str, Any]:
             raise ValueError(f'{name}: {value!r} must be a number') from None
         if isinstance(value, bool) or not math.isfinite(number) or number < 0:
             raise ValueError(f'{name}: {value!r} must be a number >= 0')
+        if isinstance(default, int):
+            if not number.is_integer():
+                raise ValueError(f'{name}: {value!r} must be a whole number >= 0')
+            number = int(number)
         out[name] = number
     return out
 
@@ -256,6 +262,8 @@ class Executor:
         self._lost_seen = 0             # the belief's lost count a stop has answered
         self._jumped = False            # a reading turned the belief by jump_stop_deg
         self._lost_stop_at = -math.inf  # odometer at the last stop for a lost belief
+        self._unexplained = 0           # stops in a row whose looks no pose explained
+        self._recheck = False           # the last stop's did not: stop again further on
         self._read_at = 0.0             # odometer at the last reading the filter took
         self.safety_margin = 0.25      # m beyond the body radius: a look ahead this near stops
         self.path_scale = 1.0
@@ -1553,7 +1561,8 @@ class Executor:
             not self._in_a_window()
         if self._jumped and self._in_a_window():
             self._jumped = False            # the loop's own looks there: as for the doubt
-        if lost <= self._lost_seen and not doubtful and not self._jumped or \
+        recheck = self._recheck and not self._in_a_window()
+        if lost <= self._lost_seen and not doubtful and not self._jumped and not recheck or \
                 self.outcome is not None:
             return False
         if not self.relocate or any(f.look for f in self.stack) or \
@@ -1584,20 +1593,21 @@ class Executor:
     def _start_lost_stop(self) -> None:
         """Stop where the belief was lost, look where the map has walls, match the looks."""
         why = 'lost' if self.belief.lost > self._lost_seen else \
-            'jump' if self._jumped else 'doubtful'
+            'jump' if self._jumped else 'unexplained' if self._recheck else 'doubtful'
         self._lost_seen = self.belief.lost
-        self._jumped = False
+        self._jumped = self._recheck = False
         b = self.belief
         heads = extra_looks(self.walls, (b.x, b.y, b.yaw), [], self._relocate_settings(),
                             count=5, head=self.head_target)
         if len(heads) < 3:
             if why != 'lost':               # no walls to look at here: ask again further on
                 self._lost_stop_at = self.odometer
+                self._recheck = why == 'unexplained'
             return
         self._lost_stop_at = self.odometer
         # homing costs the 33 pulses back from the left stop, and each may be lost: for a
         # doubtful heading, only where the wheel itself is doubtful by a step or more
-        home = bool(why == 'lost' or b.P[3, 3] >= self.lim.steer_step ** 2)
+        home = bool(why in ('lost', 'unexplained') or b.P[3, 3] >= self.lim.steer_step ** 2)
         self._stop_and_look(heads, ('position', 'travel', 'goal'), doubt=False, relocate=True,
                             home=home)
         sd = math.degrees(math.sqrt(b.P[2, 2]))
@@ -1651,11 +1661,12 @@ class Executor:
         pose, score, here = best_pose(self.walls, (b.x, b.y, b.yaw), f.looks, s)
         taken = here - score >= s.better
         wide = False
-        if not taken and score >= s.cap and len(f.looks) >= WIDE_LOOKS:
-            # a look still unexplained: the pose may lie beyond the search's reach (a heading
-            # lost by 30-40 deg in a turn carries the place half a metre off as well); every
-            # heading's places searched, with enough looks that a wrong pose cannot fit them
-            # all (four fit one 14 deg the wrong way at second_left's corridor mouth)
+        if score >= s.cap and len(f.looks) >= WIDE_LOOKS:
+            # a look still unexplained, the match taken or not: the pose may lie beyond the
+            # search's reach (a heading lost by 30-40 deg in a turn carries the place half a
+            # metre off as well); every heading's places searched, with enough looks that a
+            # wrong pose cannot fit them all (four fit one 14 deg the wrong way at
+            # second_left's corridor mouth)
             reach, step = math.radians(60.0), math.radians(5.0)
             w = replace(s, yaw_reach=reach, yaw_step=step,
                         yaws_kept=2 * int(round(reach / step)) + 1,     # every heading
@@ -1663,12 +1674,14 @@ class Executor:
             far_pose, far_score, far_here = best_pose(self.walls, (b.x, b.y, b.yaw), f.looks, w)
             if far_here - far_score >= s.better and far_score < s.cap:
                 pose, score, here, taken, wide = far_pose, far_score, far_here, True, True
+        unexplained = score >= s.cap and len(f.looks) >= WIDE_LOOKS
         dx, dy, dyaw = pose[0] - b.x, pose[1] - b.y, wrap(pose[2] - b.yaw)
         self.events.append({'kind': 'relocated' if taken else 'relocation_kept',
                             'moved': [round(dx, 3), round(dy, 3)],
                             'turned': round(math.degrees(dyaw), 1),
                             'misfit': [round(here, 2), round(score, 2)],
-                            'looks': len(f.looks), 'position': self.position})
+                            'looks': len(f.looks), 'position': self.position,
+                            'unexplained': unexplained})
         if taken:
             b.relocate(*pose)
             self._update_position()
@@ -1676,6 +1689,15 @@ class Executor:
                  f'misfit {here:.1f} -> {score:.1f}, '
                  f'{"moved" if taken else "kept"} ({dx:+.2f}, {dy:+.2f}) m, '
                  f'{math.degrees(dyaw):+.1f} deg')
+        self._unexplained = self._unexplained + 1 if unexplained else 0
+        if not unexplained:
+            return
+        if self.unexplained_stops and self._unexplained >= self.unexplained_stops:
+            # a claim of arrival on such a belief may be metres off: better to say so
+            self._finish('plan_failed', f'lost: the looks of {self._unexplained} stops in a '
+                         'row fit no pose near the belief')
+        else:
+            self._recheck = True            # a wrong pose that fits most looks: look again
 
     def _coast_ahead(self) -> float:
         """Return how far the robot rolls if the drive goes off now (m, the floor's rate)."""
