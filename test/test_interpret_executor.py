@@ -576,6 +576,45 @@ def test_a_goal_reached_before_its_far_wall_ends_the_route_there():
             assert ex.belief.x > 18.0, ex.belief.x
 
 
+def test_a_creep_whose_looks_ahead_never_meet_the_far_wall_ends_plan_failed():
+    # the lab 2.5 m before the end wall: at the goal by the counters the robot creeps on at
+    # SLOW looking ahead (no looks abeam meanwhile). With the wall 0.3 m further than the
+    # map has it, it reads the goal's distance some 0.5 m in and the robot stops 2.5 m
+    # before the true wall; where no look meets it
+    # (over DDS, second_left seed 0's belief had gone up the corridor while the robot
+    # drove back down the hallway) the creep is spent with every look past where the map
+    # has the wall: not at the goal
+    world, prog = _goal_before_far_wall((16.5, 2.5))
+    for far in (19.3, None):
+        truth = WallSet(parse_map({'name': 'end', 'robot_start': [2.0, 2.5, 0.0], 'walls': [
+            {'id': 'south', 'points': [[1, 1], [25, 1]]},
+            {'id': 'north', 'points': [[1, 5], [25, 5]]}] + ([
+                {'id': 'far', 'points': [[far, 1], [far, 5]]}] if far else [])}))
+        robot = FakeRobot()
+        ex = Executor(prog, world, robot)
+        enc, t, pinged = 0.0, 0.0, 0
+        ex.on_counters(t, enc, 0.0, 0.0)
+        while t < 200.0 and ex.tick() is None:
+            t += 0.05
+            enc += 0.3 * 0.05 if ex.drive_on else 0.0
+            ex.on_counters(t, enc, 0.0, ex.head_target)
+            if robot.pings > pinged:
+                pinged = robot.pings
+                r = truth.fan(2.0 + enc, 2.5, ex.head_target, PHI, 2.591)
+                ex.on_reading(Reading(t, r, ex.head_target, 2.591))
+        out = ex.tick()
+        creep = [e for e in ex.events if e['kind'] == 'goal_creep']
+        assert len(creep) == 1, ex.events
+        if far:
+            assert out.outcome == 'arrived', out
+            assert creep[0]['wall'] is not None and 0.2 < creep[0]['crept'] < 0.55, creep
+            assert 16.7 < 2.0 + enc < 16.85, enc       # 2.5 m before the true wall
+        else:
+            assert out.outcome == 'plan_failed' and 'no far wall ahead' in out.reason, out
+            assert creep[0]['wall'] is None and creep[0]['unseen'] >= 3, creep
+            assert not ex.drive_on
+
+
 def test_a_far_wall_look_at_the_goal_stops_the_robot_when_a_side_wall_is_the_less_likely():
     # second_left seed 6 at the node's timing: the belief ran 0.4 m behind; the look ahead
     # read the end wall at 2.35 m (the lab 2.50 m from it), but a side wall met 10 deg off

@@ -28,6 +28,8 @@ from bumpers_ros.world.map import Map
 SIDE_HEAD = {'left': math.pi / 2, 'right': -math.pi / 2, 'ahead': 0.0}
 EXTENSION_STEP = 0.15       # m between the looks of a loop that runs on to its window's end
 FAR_WALL_CONFIRM = 0.25     # m driven between the two looks that must both see a far wall
+CREEP_UNSEEN = 0.3          # m past the map's far wall: a creep's look ahead says it is not there
+CREEP_UNSEEN_LOOKS = 3      # such looks in a row, the creep spent: the goal is not here
 WIDE_LOOKS = 5              # looks a stop needs for its match to search wide (_relocate)
 FAR_WALL_AWAY = math.radians(12.0)  # the look that decides a far wall a side wall may fake
 POSITION_EXTENSION = 1.0    # m a position loop whose iterations are spent may drive on to it
@@ -374,6 +376,10 @@ class Executor:
         if b and b.get('kind') == 'goal' and b.get('wall') is not None:
             if abs(wrap(r.head)) < math.radians(20) and value <= float(b['wall']) + 0.02:
                 b['wall_read'] = value      # the far wall at the goal's distance, or nearer
+            elif abs(wrap(r.head)) < math.radians(20) and b.get('creep_until') is not None:
+                # in the creep the wall nears: a look past it by CREEP_UNSEEN says not there
+                ahead = float(b['wall']) - (self.odometer - b['creep_from'])
+                b['unseen'] = b.get('unseen', 0) + 1 if value > ahead + CREEP_UNSEEN else 0
             b['pinged'] = -math.inf         # a reading back: a creep pings again at once
         if self.block and self.block.get('kind') in ('measure', 'stop_near_wall', 'scan',
                                                      'door_edge'):
@@ -1381,9 +1387,16 @@ class Executor:
                 self.log(f'crept {self.odometer - b["creep_from"]:.2f} m past the goal: '
                          + (f'the wall reads {b["wall_read"]:.2f} m' if b.get('wall_read')
                             else 'no wall read'))
+                crept = self.odometer - b['creep_from']
                 self.events.append({'kind': 'goal_creep', 'position': self.position,
-                                    'crept': round(self.odometer - b['creep_from'], 3),
-                                    'wall': b.get('wall_read')})
+                                    'crept': round(crept, 3), 'wall': b.get('wall_read'),
+                                    'unseen': b.get('unseen', 0)})
+                if not b.get('wall_read') and b.get('unseen', 0) >= CREEP_UNSEEN_LOOKS:
+                    # the looks ahead all ran past where the map has the wall, well inside
+                    # the sonar's reach: the robot is not before it (a belief gone wrong)
+                    self._finish('plan_failed', f'no far wall ahead in {crept:.2f} m past the '
+                                 'goal by the counters: not where the map has the goal')
+                    return True
                 # at the goal by the wall (or past it: the first look ahead came late), or
                 # the creep spent past the goal by the counters: the robot stops here
                 self._drive(False)
@@ -1863,8 +1876,9 @@ class Executor:
         # the cheap checks first: this runs on every counters message
         if not self.room_look_every or not self.drive_on or self.outcome is not None or \
                 self.block is None or \
-                self.block['kind'] not in ('travel', 'goal', 'position', 'wait'):
-            return
+                self.block['kind'] not in ('travel', 'goal', 'position', 'wait') or \
+                self.block.get('creep_until') is not None:
+            return                          # (a creep for the far wall looks ahead only)
         if self._room_looked_at is not None and \
                 encoder - self._room_looked_at < self.room_look_every:
             return
