@@ -1566,6 +1566,7 @@ class Executor:
         the same way: nothing on the move will bring it back. So is a reading (not a stop's
         look) that turned the belief by ``jump_stop_deg`` or more: a heading that far off (a turn
         at FAST that lost a pulse or two) is likely off by more still, closing on a wall.
+        So is the last stop's match that left a look unexplained (``_relocate``).
         """
         lost = self.belief.lost
         doubtful = bool(self.doubt_stop_heading_deg) and \
@@ -1666,7 +1667,11 @@ class Executor:
         return RelocateSettings(half_angle=lim.half_angle, d_max=lim.d_max, rays=lim.rays)
 
     def _relocate(self) -> None:
-        """Move the belief to the pose that fits the stop's looks best, if clearly better."""
+        """Move the belief to the pose that fits the stop's looks best, if clearly better.
+
+        A match that leaves a look unexplained, searched wide too, asks for another stop
+        further on; ``unexplained_stops`` such stops in a row end the run ``plan_failed``.
+        """
         f = self.stack[-1] if self.stack and self.stack[-1].look else None
         if f is None or len(f.looks) < 3:
             return
