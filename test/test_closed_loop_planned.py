@@ -149,6 +149,40 @@ def test_looks_that_fit_no_pose_near_the_belief_are_matched_over_a_wider_search(
     assert moved and moved[0]['looks'] >= 5, [e for e in ex.events if 'relocat' in e['kind']]
 
 
+def test_a_match_taken_with_a_look_still_unexplained_is_searched_wide_too():
+    # the robot lost in the lobby of room_202's run: a match near the belief fitted the
+    # five looks 6 better (39.8 -> 13.0, turned 15 deg) and was taken, a look still
+    # unexplained. Searched wide as well, they fit a pose turned 26 deg (misfit 0.5)
+    m, route, doc = planned('maps/office.yaml', 'room_202', 'lobby')
+    run, ex, world = run_itinerary(m, route, doc, 39, timeout=1200, start='lobby')
+    assert_arrived(run, world, 'room_202', within=0.3)
+    moved = [e for e in ex.events if e['kind'] == 'relocated' and e['misfit'][0] > 30.0]
+    assert moved and moved[0]['misfit'][1] < 9.0 and abs(moved[0]['turned']) > 20.0, moved
+    assert not any(e.get('unexplained') for e in ex.events), ex.events
+
+
+@pytest.mark.parametrize('stops', [2, 0])
+def test_stops_whose_looks_fit_no_pose_end_the_run_before_a_wall(monkeypatch, stops):
+    # one tick late each way: the turn into the second corridor over-steered 41 deg; a
+    # jump stop's five looks fitted no pose near the belief, even searched wide (36.0 ->
+    # 28.8), and the robot drove on into the hallway's north wall. A second stop whose
+    # looks no pose explains ends the run plan_failed, untouched (unexplained_stops 2);
+    # with the setting 0 it drives on and collides
+    from bumpers_ros.interpret.executor import TUNABLES
+    from bumpers_ros.interpret.robot import ControlTiming
+    monkeypatch.setitem(TUNABLES, 'unexplained_stops', (stops, ''))
+    m, route, doc = planned('maps/second_left.yaml', 'lab')
+    run, ex, world = run_itinerary(m, route, doc, 9, timeout=1200,
+                                   timing=ControlTiming(0.04, 20.0, 1))
+    why = [e['why'] for e in ex.events if e['kind'] == 'lost']
+    assert 'unexplained' in why, why
+    if stops:
+        assert run.outcome.outcome == 'plan_failed' and run.collisions == 0, run.outcome
+        assert 'fit no pose' in run.outcome.reason, run.outcome
+    else:
+        assert run.outcome.outcome == 'collided', run.outcome
+
+
 def test_hall_132_stops_before_the_far_wall_with_the_schedulers_itinerary():
     run, ex, world = drive('maps/hall_132.yaml', 'end', 4)
     far = [w for w in world.walls if w.id == 'far_wall'][0].points[0][0]
