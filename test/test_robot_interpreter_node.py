@@ -177,7 +177,9 @@ def test_a_restarted_interpreter_does_not_drive_a_stale_latched_schedule(nodes, 
                                     for e in events), 20)
     stop(interp)                      # the interpreter dies while its goal runs
     events.clear()
-    interp = nodes.start('robot_interpreter', map='second_left.yaml')
+    # (a whole number for a setting in m is taken: the executor's parameters are any type)
+    interp = nodes.start('robot_interpreter', map='second_left.yaml', door_lead=1,
+                         unexplained_stops=3)
     assert ros.wait_for(lambda: any(json.loads(e.data)['kind'] == 'stale_schedule'
                                     for e in events), 60), nodes.output(interp)
     assert not any(json.loads(e.data)['kind'] == 'program_started' for e in events)
@@ -189,8 +191,15 @@ def test_a_restarted_interpreter_does_not_drive_a_stale_latched_schedule(nodes, 
     assert ros.wait_for(lambda: _results(results, 'g-fresh'), 10)
 
 
-def test_a_bad_executor_parameter_stops_the_node_at_its_start_naming_it(nodes):
-    proc = nodes.start('robot_interpreter', map='second_left.yaml', home_dwell=-1.0)
+@pytest.mark.parametrize('param, words', [
+    ({'home_dwell': -1.0}, 'home_dwell: -1.0 must be a number >= 0'),
+    ({'door_lead': 'far'}, "door_lead: 'far' must be a number"),
+    ({'unexplained_stops': 1.5}, 'unexplained_stops: 1.5 must be a whole number')])
+def test_a_bad_executor_parameter_stops_the_node_at_its_start_naming_it(nodes, param, words):
+    # of any type (the parameters are dynamically typed: door_lead:=1 is a number too), the
+    # executor's settings are checked by name, not left to a type error's traceback
+    proc = nodes.start('robot_interpreter', map='second_left.yaml', **param)
     proc.wait(20)
     assert proc.returncode != 0
-    assert 'home_dwell: -1.0 must be a number >= 0' in nodes.output(proc), nodes.output(proc)
+    assert words in nodes.output(proc), nodes.output(proc)
+    assert 'Traceback' not in nodes.output(proc), nodes.output(proc)

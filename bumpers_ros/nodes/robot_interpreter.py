@@ -28,6 +28,7 @@ import time
 from typing import Any, Deque, Dict, Optional, Tuple
 
 from geometry_msgs.msg import Point, PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock as RclpyClock, ClockType
 from sensor_msgs.msg import JointState, Range
 from std_msgs.msg import Empty, String
@@ -89,8 +90,10 @@ class RobotInterpreter(BumpersNode):
     def __init__(self):
         super().__init__('robot_interpreter')
         self.declare_parameter('status_rate', 4.0)
-        for name, (default, _) in TUNABLES.items():
-            self.declare_parameter(name, default)
+        for name, (default, text) in TUNABLES.items():
+            # any type: check_tunables names a bad one (door_lead:=1 is a number too)
+            self.declare_parameter(name, default, ParameterDescriptor(
+                description=text, dynamic_typing=True))
         try:
             self.map = load_map(self.map_file())
             self.limits = RobotLimits.from_model(robot_model(load_robot(self.robot_file())))
