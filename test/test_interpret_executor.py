@@ -206,6 +206,17 @@ def _run(ex: Executor, robot: FakeRobot, read, seconds: float = 60.0, heads: boo
 
     ``read(x)`` gives the reading at the belief's x, or ``read(x, head)`` with ``heads``.
     """
+    _drive_on(ex, robot, lambda _, head: read(ex.belief.x, head) if heads else
+              read(ex.belief.x), seconds)
+    return ex.tick()
+
+
+def _drive_on(ex: Executor, robot: FakeRobot, read, seconds: float) -> float:
+    """Drive straight at 0.3 m/s on made-up counters, ``read(metres, head)`` per ping.
+
+    The truth is the counters' (the wheel in step, no slip): ``read`` gives the reading
+    from ``metres`` driven, with the head at ``head``. Return the metres driven.
+    """
     enc, t, pinged = 0.0, 0.0, 0
     ex.on_counters(t, enc, 0.0, 0.0)
     while t < seconds and ex.tick() is None:
@@ -214,10 +225,8 @@ def _run(ex: Executor, robot: FakeRobot, read, seconds: float = 60.0, heads: boo
         ex.on_counters(t, enc, 0.0, ex.head_target)
         if robot.pings > pinged:
             pinged = robot.pings
-            x = ex.belief.x
-            r = read(x, ex.head_target) if heads else read(x)
-            ex.on_reading(Reading(t, r, ex.head_target, 2.591))
-    return ex.tick()
+            ex.on_reading(Reading(t, read(enc, ex.head_target), ex.head_target, 2.591))
+    return enc
 
 
 def _opening_then_stop():
@@ -592,16 +601,8 @@ def test_a_creep_whose_looks_ahead_never_meet_the_far_wall_ends_plan_failed():
                 {'id': 'far', 'points': [[far, 1], [far, 5]]}] if far else [])}))
         robot = FakeRobot()
         ex = Executor(prog, world, robot)
-        enc, t, pinged = 0.0, 0.0, 0
-        ex.on_counters(t, enc, 0.0, 0.0)
-        while t < 200.0 and ex.tick() is None:
-            t += 0.05
-            enc += 0.3 * 0.05 if ex.drive_on else 0.0
-            ex.on_counters(t, enc, 0.0, ex.head_target)
-            if robot.pings > pinged:
-                pinged = robot.pings
-                r = truth.fan(2.0 + enc, 2.5, ex.head_target, PHI, 2.591)
-                ex.on_reading(Reading(t, r, ex.head_target, 2.591))
+        enc = _drive_on(ex, robot, lambda d, head: truth.fan(2.0 + d, 2.5, head, PHI, 2.591),
+                        200.0)
         out = ex.tick()
         creep = [e for e in ex.events if e['kind'] == 'goal_creep']
         assert len(creep) == 1, ex.events
@@ -808,18 +809,13 @@ def _heads_looked(prog):
     """Run ``prog`` on HALL's route, straight at 0.3 m/s; return the heads of the pings."""
     robot, walls = FakeRobot(), WallSet(HALL)
     ex = Executor(prog, HALL, robot)
-    enc, t, pinged, heads = 0.0, 0.0, 0, []
-    ex.on_counters(t, enc, 0.0, 0.0)
-    while t < 60.0 and ex.tick() is None:
-        t += 0.05
-        enc += 0.3 * 0.05 if ex.drive_on else 0.0
-        ex.on_counters(t, enc, 0.0, ex.head_target)
-        if robot.pings > pinged:
-            pinged = robot.pings
-            b = ex.belief
-            heads.append(round(math.degrees(ex.head_target)))
-            ex.on_reading(Reading(t, walls.fan(b.x, b.y, b.yaw + ex.head_target, PHI, 2.591),
-                                  ex.head_target, 2.591))
+    heads = []
+
+    def read(_, head):
+        b = ex.belief
+        heads.append(round(math.degrees(head)))
+        return walls.fan(b.x, b.y, b.yaw + head, PHI, 2.591)
+    _drive_on(ex, robot, read, 60.0)
     return ex, heads
 
 
@@ -970,17 +966,8 @@ def test_stops_whose_looks_no_pose_explains_end_the_run_rather_than_drive_on_los
         ex = Executor(prog, HALL, robot)
         ex.room_look_every = 0.0
         ex.unexplained_stops = stops
-        enc, t, pinged = 0.0, 0.0, 0
-        ex.on_counters(t, enc, 0.0, 0.0)
-        while t < 400.0 and ex.tick() is None:
-            t += 0.05
-            if ex.drive_on:
-                enc += 0.3 * 0.05
-            ex.on_counters(t, enc, 0.0, ex.head_target)
-            if robot.pings > pinged:
-                pinged = robot.pings
-                r = truth.fan(1.0 + enc, 1.0, ex.head_target, PHI, 2.591)
-                ex.on_reading(Reading(t, r, ex.head_target, 2.591))
+        enc = _drive_on(ex, robot, lambda d, head: truth.fan(1.0 + d, 1.0, head, PHI, 2.591),
+                        400.0)
         return ex, enc
     ex, enc = drive(2)
     matched = [e for e in ex.events if e['kind'] in ('relocated', 'relocation_kept')]
