@@ -374,12 +374,13 @@ class Executor:
             return
         b = self.block
         if b and b.get('kind') == 'goal' and b.get('wall') is not None:
-            if abs(wrap(r.head)) < math.radians(20) and value <= float(b['wall']) + 0.02:
+            ahead = abs(wrap(r.head)) < math.radians(20)
+            if ahead and value <= float(b['wall']) + 0.02:
                 b['wall_read'] = value      # the far wall at the goal's distance, or nearer
-            elif abs(wrap(r.head)) < math.radians(20) and b.get('creep_until') is not None:
+            elif ahead and b.get('creep_until') is not None:
                 # in the creep the wall nears: a look past it by CREEP_UNSEEN says not there
-                ahead = float(b['wall']) - (self.odometer - b['creep_from'])
-                b['unseen'] = b.get('unseen', 0) + 1 if value > ahead + CREEP_UNSEEN else 0
+                wall = float(b['wall']) - (self.odometer - b['creep_from'])
+                b['unseen'] = b.get('unseen', 0) + 1 if value > wall + CREEP_UNSEEN else 0
             b['pinged'] = -math.inf         # a reading back: a creep pings again at once
         if self.block and self.block.get('kind') in ('measure', 'stop_near_wall', 'scan',
                                                      'door_edge'):
@@ -1384,10 +1385,10 @@ class Executor:
             return False
         if kind == 'goal' and b.get('creep_until') is not None:
             if b.get('wall_read') or self.odometer >= b['creep_until'] or not self.drive_on:
-                self.log(f'crept {self.odometer - b["creep_from"]:.2f} m past the goal: '
+                crept = self.odometer - b['creep_from']
+                self.log(f'crept {crept:.2f} m past the goal: '
                          + (f'the wall reads {b["wall_read"]:.2f} m' if b.get('wall_read')
                             else 'no wall read'))
-                crept = self.odometer - b['creep_from']
                 self.events.append({'kind': 'goal_creep', 'position': self.position,
                                     'crept': round(crept, 3), 'wall': b.get('wall_read'),
                                     'unseen': b.get('unseen', 0)})
@@ -1678,8 +1679,8 @@ class Executor:
         b, s = self.belief, self._relocate_settings()
         pose, score, here = best_pose(self.walls, (b.x, b.y, b.yaw), f.looks, s)
         taken = here - score >= s.better
-        wide = False
-        if score >= s.cap and len(f.looks) >= WIDE_LOOKS:
+        wide, enough = False, len(f.looks) >= WIDE_LOOKS
+        if score >= s.cap and enough:
             # a look still unexplained, the match taken or not: the pose may lie beyond the
             # search's reach (a heading lost by 30-40 deg in a turn carries the place half a
             # metre off as well); every heading's places searched, with enough looks that a
@@ -1692,7 +1693,7 @@ class Executor:
             far_pose, far_score, far_here = best_pose(self.walls, (b.x, b.y, b.yaw), f.looks, w)
             if far_here - far_score >= s.better and far_score < s.cap:
                 pose, score, here, taken, wide = far_pose, far_score, far_here, True, True
-        unexplained = score >= s.cap and len(f.looks) >= WIDE_LOOKS
+        unexplained = score >= s.cap and enough
         dx, dy, dyaw = pose[0] - b.x, pose[1] - b.y, wrap(pose[2] - b.yaw)
         self.events.append({'kind': 'relocated' if taken else 'relocation_kept',
                             'moved': [round(dx, 3), round(dy, 3)],
