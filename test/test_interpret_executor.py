@@ -643,6 +643,37 @@ def test_a_far_wall_look_at_the_goal_stops_the_robot_when_a_side_wall_is_the_les
             assert b.x == 16.3 and not any(e['kind'] == 'far_wall_at_goal' for e in ex.events)
 
 
+
+def test_a_far_wall_look_at_the_goal_taken_standing_ends_arrived_with_the_belief_aside():
+    # second_left seed 8 over DDS: the far-wall loop's look ahead, taken with the drive off
+    # at SLOW, read the end wall at 2.51 m, the lab 2.50 m from it; the belief moved on to
+    # 0.01 m short of the goal along the beam but stayed 0.12 m across it. The stop at the
+    # goal must end the run there (the robot was 0.03 m from the true lab), not read "the
+    # drive is off short of the goal" as a failure; the program's end weighs the offset
+    # against goal_tolerance
+    world, prog = _goal_before_far_wall((16.5, 2.5))
+    robot = FakeRobot()
+    ex = Executor(prog, world, robot)
+    ex.on_counters(0.0, 0.0, 0.0, 0.0)
+    ex.tick()
+    b = ex.belief
+    b.history.clear()
+    b.x, b.y, b.yaw = 16.3, 2.62, 0.0
+    b.P[:3, :3] = np.diag([0.2 ** 2, 0.2 ** 2, math.radians(4.5) ** 2])
+    ex.speed = ex.lim.speeds[0]
+    ex._drive(False)
+    first = _FarWallCandidate(2.51, ex.odometer, None, [math.radians(10.0)])
+    assert ex._far_wall_at_goal(first, 0.0, 0.0)
+    out = None
+    for k in range(1, 100):
+        ex.on_counters(0.05 * k, 0.0, 0.0, 0.0)
+        out = ex.tick()
+        if out is not None:
+            break
+    assert out is not None and out.outcome == 'arrived', out
+    assert not ex.drive_on
+    assert b.x == pytest.approx(16.49, abs=0.02) and b.y == pytest.approx(2.62, abs=0.01)
+
 def test_a_far_wall_not_placed_yet_does_not_move_the_belief():
     # LONG's far wall lies anywhere in x 16.5..21.5: a reading of it says little about
     # the robot until it is placed; a wall the map is sure of moves the belief as before

@@ -804,7 +804,12 @@ class Executor:
                             'range': round(first.range, 3), 'moved': round(behind, 3)})
         self.log(f'far wall look at {first.range:.2f} m, the goal {wall:.2f} m from it: '
                  f'belief moved {behind:+.2f} m along the beam, stop at the goal')
-        self._end_at_goal({'tolerance': 0.05})
+        # at the goal along the beam; what the belief has left is across it, which driving
+        # on does not mend (and with the drive off for a look, would end the run short):
+        # stop here, and the program's end weighs that offset against goal_tolerance
+        gx, gy = self.goal_point()
+        off = math.hypot(self.belief.x - gx, self.belief.y - gy)
+        self._end_at_goal({'tolerance': max(0.05, off + 0.01)})
         self.block = None
         return True
 
