@@ -16,9 +16,11 @@ controllers drive the same world from the same start:
 
 A route is ``map:goal[:start]`` (start: a place; default the map's robot_start). Success: the
 program ended ``arrived`` (the baselines: stopped), within 0.5 m of the true goal, no
-collision. Time is reported over (route / FAST) for the run (over the successes) and for the
-scheduler's itinerary (its ``finish.lower``): the second is what the plan allows before it is
-run, so the two tell the plan's share of the time from the executor's.
+collision; each count comes with its 95 % Wilson interval (50 seeds bound a rate only
+loosely), and with every route's runs pooled. Time is reported over (route / FAST) for the
+run (over the successes, with how many of them took at most 1.5 x, the time goal) and for
+the scheduler's itinerary (its ``finish.lower``): the second is what the plan allows before
+it is run, so the two tell the plan's share of the time from the executor's.
 
 ``--node-timing TICK STATE_RATE [LAG]`` runs the Bumpers program at the simulator node's
 timing instead of every 0.02 s step (commands applied and messages handed over once a TICK s
@@ -189,6 +191,25 @@ RUNNERS = {'bumpers': run_bumpers, 'dead_reckoning': run_dead_reckoning,
            'wall_follower': run_wall_follower}
 
 
+def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple:
+    """Wilson score interval of a success rate k / n (95 % at z = 1.96), as fractions.
+
+    50 seeds tell 98 % from 90 % only loosely (49/50 is 0.89-1.00): the interval says how far
+    a route's count can be taken as its rate.
+    """
+    if n <= 0:
+        return (math.nan, math.nan)
+    p, z2 = k / n, z * z
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _rate(k: int, n: int) -> str:
+    lo, hi = wilson_interval(k, n)
+    return f'{k}/{n} ({100.0 * k / n:.0f} %, 95 % interval {100 * lo:.0f}-{100 * hi:.0f})'
+
+
 def _job(args):
     name, route, seed = args
     try:
@@ -249,8 +270,10 @@ def main(argv=None) -> int:
     print(f'\n{span} per route, pure-Python simulator{timing}, {a.jobs} processes, '
           f'{time.time() - t0:.0f} s wall, load average {os.getloadavg()[0]:.1f}')
     print('| route | controller | success | collided | final error median m | '
-          'time / (route / FAST) median | planned / (route / FAST) | sim RTF median |')
-    print('|---|---|---|---|---|---|---|---|')
+          'time / (route / FAST) median | arrived within 1.5 x | planned / (route / FAST) | '
+          'sim RTF median |')
+    print('|---|---|---|---|---|---|---|---|---|')
+    pooled = {}
     for (mp, name), rows in sorted(results.items()):
         res = [r for _, r in rows]
         ok = [r for r in res if r[0] == 'ok']
@@ -261,8 +284,13 @@ def main(argv=None) -> int:
         # the itinerary's own lower finish time: what the plan allows, before it is run
         plan = sorted(r[5] / (r[4] / fast) for r in res if r[4] > 0 and math.isfinite(r[5]))
         med = (lambda v: f'{v[len(v) // 2]:.2f}' if v else '-')
-        print(f'| {mp} | {name} | {len(ok)}/{len(res)} ({100.0 * len(ok) / len(res):.0f} %) '
-              f'| {coll} | {med(errs)} | {med(ratio)} | {med(plan)} | {med(rtf)} |')
+        quick = sum(1 for v in ratio if v <= 1.5)
+        print(f'| {mp} | {name} | {_rate(len(ok), len(res))} | {coll} | {med(errs)} '
+              f'| {med(ratio)} | {quick}/{len(ratio)} | {med(plan)} | {med(rtf)} |')
+        k, n = pooled.get(name, (0, 0))
+        pooled[name] = (k + len(ok), n + len(res))
+    for name, (k, n) in sorted(pooled.items()):
+        print(f'{name} over every route: {_rate(k, n)}')
     return 0
 
 
