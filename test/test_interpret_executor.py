@@ -1194,6 +1194,42 @@ def test_a_travel_cut_short_by_a_long_stop_to_look_drives_on_after_it():
     assert out.time - stopped > 30.0 and 2.0 <= enc < 2.2, (out, stopped, enc)
 
 
+
+def test_a_travel_is_no_stall_for_the_time_the_executor_did_not_see_the_counters():
+    # over DDS at RTF 20 (--ros-goals, goal 15): a stop's wide match kept the executor busy
+    # while the simulator ran on, and the first counters after it came some 20 s of sim time
+    # later, the drive just on and the encoder not counting yet: that ended the travel at
+    # once in 'the drive is on but the encoder does not count'. Time the travel was not
+    # stepped through is not a stall; a wheel that does not count while stepped still is
+    prog = Program('g', [Instruction('set_speed', {'speed': 0.3}),
+                         Instruction('set_drive', {'on': True}),
+                         Instruction('wait', {'distance': 2.0}),
+                         Instruction('fail', {'reason': 'travelled'})], ROUTE)
+    for stalls in (False, True):
+        ex = Executor(prog, HALL, FakeRobot())
+        t, enc = 0.0, 0.0
+        ex.on_counters(t, enc, 0.0, 0.0)
+        out = ex.tick()
+        for k in range(20):                     # 1 s driven: 0.3 m
+            t, enc = t + 0.05, enc + 0.015
+            ex.on_counters(t, enc, 0.0, 0.0)
+            out = ex.tick()
+        assert out is None and ex.block['kind'] == 'travel', out
+        t += 40.0                               # the gap, the wheel not counting
+        ex.on_counters(t, enc, 0.0, 0.0)
+        out = ex.tick()
+        assert out is None, out
+        while out is None and t < 120.0:
+            t += 0.05
+            enc += 0.0 if stalls else 0.015
+            ex.on_counters(t, enc, 0.0, 0.0)
+            out = ex.tick()
+        if stalls:
+            assert out.outcome == 'plan_failed' and 'does not count' in out.reason, out
+            assert 20.0 < out.time - 41.0 <= 31.0, out.time
+        else:
+            assert out.reason == 'travelled' and 2.0 <= enc < 2.1, (out, enc)
+
 def test_the_executor_settings_a_user_tunes_are_checked_by_name():
     from bumpers_ros.interpret.executor import check_tunables
     ex = Executor(_door_program(), DOOR, FakeRobot())

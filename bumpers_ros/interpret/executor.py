@@ -34,6 +34,7 @@ WIDE_LOOKS = 5              # looks a stop needs for its match to search wide (_
 FAR_WALL_AWAY = math.radians(12.0)  # the look that decides a far wall a side wall may fake
 POSITION_EXTENSION = 1.0    # m a position loop whose iterations are spent may drive on to it
 GOAL_REGAIN = 0.15          # m the goal's distance may grow by a reading before it is passed
+TRAVEL_GAP = 1.0            # s of sim time between a travel's steps that restarts its stall clock
 EDGE_SLACK = 0.05           # m an edge may lie outside its two looks (the cone, the head's error)
 
 
@@ -1292,10 +1293,7 @@ class Executor:
         elif op == 'relocate':          # the executor's own: match a stop's looks together
             self._relocate()
         elif op == 'resume':            # the executor's own: back to the op a check cut short
-            self.block = a['block']
-            if self.block.get('kind') == 'travel':
-                # a travel's stall clock starts again: the stop was the check's, not a stall
-                self.block['moved_at'], self.block['moved_enc'] = self.now, self.encoder
+            self.block = a['block']         # (a travel's stall clock starts again itself)
         elif op == 'door_edge':         # the executor's own: creep on until the jamb is seen
             p, u = self._turn_start[self.segment]
             bearing = math.atan2(u[1], u[0]) + _angle(a['head'])
@@ -1325,8 +1323,13 @@ class Executor:
             if not self.drive_on or self.speed <= 0:
                 return True
             # progress check: the time the rest of the travel needs at the set speed, measured
-            # from the last time the encoder was seen to move (a stalled wheel stops it)
-            if self.encoder > b.get('moved_enc', -math.inf) + 1e-3:
+            # from the last time the encoder was seen to move (a stalled wheel stops it).
+            # Only time the travel was stepped through counts: after a gap (a stop's looks
+            # cut it short, or the executor was busy matching looks while the simulator ran
+            # on and the next counters came much later) the clock starts again
+            last, b['stepped_at'] = b.get('stepped_at'), now
+            if last is None or now - last > TRAVEL_GAP or \
+                    self.encoder > b['moved_enc'] + 1e-3:
                 b['moved_enc'], b['moved_at'] = self.encoder, now
             expected = (b['until'] - self.encoder) / max(self.speed, 1e-3)
             if now - b.get('moved_at', b['since']) > min(3.0 * expected + 20.0, 30.0):
