@@ -643,7 +643,6 @@ def test_a_far_wall_look_at_the_goal_stops_the_robot_when_a_side_wall_is_the_les
             assert b.x == 16.3 and not any(e['kind'] == 'far_wall_at_goal' for e in ex.events)
 
 
-
 def test_a_far_wall_look_at_the_goal_taken_standing_ends_arrived_with_the_belief_aside():
     # second_left seed 8 over DDS: the far-wall loop's look ahead, taken with the drive off
     # at SLOW, read the end wall at 2.51 m, the lab 2.50 m from it; the belief moved on to
@@ -673,6 +672,7 @@ def test_a_far_wall_look_at_the_goal_taken_standing_ends_arrived_with_the_belief
     assert out is not None and out.outcome == 'arrived', out
     assert not ex.drive_on
     assert b.x == pytest.approx(16.49, abs=0.02) and b.y == pytest.approx(2.62, abs=0.01)
+
 
 def test_a_far_wall_not_placed_yet_does_not_move_the_belief():
     # LONG's far wall lies anywhere in x 16.5..21.5: a reading of it says little about
@@ -1194,7 +1194,6 @@ def test_a_travel_cut_short_by_a_long_stop_to_look_drives_on_after_it():
     assert out.time - stopped > 30.0 and 2.0 <= enc < 2.2, (out, stopped, enc)
 
 
-
 def test_a_travel_is_no_stall_for_the_time_the_executor_did_not_see_the_counters():
     # over DDS at RTF 20 (--ros-goals, goal 15): a stop's wide match kept the executor busy
     # while the simulator ran on, and the first counters after it came some 20 s of sim time
@@ -1229,6 +1228,7 @@ def test_a_travel_is_no_stall_for_the_time_the_executor_did_not_see_the_counters
             assert 20.0 < out.time - 41.0 <= 31.0, out.time
         else:
             assert out.reason == 'travelled' and 2.0 <= enc < 2.1, (out, enc)
+
 
 def test_the_executor_settings_a_user_tunes_are_checked_by_name():
     from bumpers_ros.interpret.executor import check_tunables
