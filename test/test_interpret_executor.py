@@ -616,6 +616,19 @@ def test_a_creep_whose_looks_ahead_never_meet_the_far_wall_ends_plan_failed():
             assert not ex.drive_on
 
 
+def _short_of_the_goal_wall(y: float) -> Executor:
+    """Return an executor on the goal-before-its-far-wall program, its belief 0.2 m short."""
+    world, prog = _goal_before_far_wall((16.5, 2.5))
+    ex = Executor(prog, world, FakeRobot())
+    ex.on_counters(0.0, 0.0, 0.0, 0.0)
+    ex.tick()
+    b = ex.belief
+    b.history.clear()
+    b.x, b.y, b.yaw = 16.3, y, 0.0
+    b.P[:3, :3] = np.diag([0.2 ** 2, 0.2 ** 2, math.radians(4.5) ** 2])
+    return ex
+
+
 def test_a_far_wall_look_at_the_goal_stops_the_robot_when_a_side_wall_is_the_less_likely():
     # second_left seed 6 at the node's timing: the belief ran 0.4 m behind; the look ahead
     # read the end wall at 2.35 m (the lab 2.50 m from it), but a side wall met 10 deg off
@@ -623,16 +636,10 @@ def test_a_far_wall_look_at_the_goal_stops_the_robot_when_a_side_wall_is_the_les
     # 0.25 m past. Taken as the wall (0.35 m behind is under 2 sds along; 10 deg off is over
     # 2 sds of heading), the belief moves and the robot stops; a side wall 2 deg off (under
     # one sd) is the likelier, and a reading further than the goal's says nothing yet
-    world, prog = _goal_before_far_wall((16.5, 2.5))
     for reading, slant_deg, stops in ((2.35, 10.0, True), (2.35, 2.0, False),
                                       (2.56, 10.0, False)):
-        ex = Executor(prog, world, FakeRobot())
-        ex.on_counters(0.0, 0.0, 0.0, 0.0)
-        ex.tick()
+        ex = _short_of_the_goal_wall(2.5)
         b = ex.belief
-        b.history.clear()
-        b.x, b.y, b.yaw = 16.3, 2.5, 0.0
-        b.P[:3, :3] = np.diag([0.2 ** 2, 0.2 ** 2, math.radians(4.5) ** 2])
         first = _FarWallCandidate(reading, ex.odometer, None, [math.radians(slant_deg)])
         assert ex._far_wall_at_goal(first, 0.0, 0.0) is stops, (reading, slant_deg)
         if stops:
@@ -650,15 +657,8 @@ def test_a_far_wall_look_at_the_goal_taken_standing_ends_arrived_with_the_belief
     # goal must end the run there (the robot was 0.03 m from the true lab), not read "the
     # drive is off short of the goal" as a failure; the program's end weighs the offset
     # against goal_tolerance
-    world, prog = _goal_before_far_wall((16.5, 2.5))
-    robot = FakeRobot()
-    ex = Executor(prog, world, robot)
-    ex.on_counters(0.0, 0.0, 0.0, 0.0)
-    ex.tick()
+    ex = _short_of_the_goal_wall(2.62)
     b = ex.belief
-    b.history.clear()
-    b.x, b.y, b.yaw = 16.3, 2.62, 0.0
-    b.P[:3, :3] = np.diag([0.2 ** 2, 0.2 ** 2, math.radians(4.5) ** 2])
     ex.speed = ex.lim.speeds[0]
     ex._drive(False)
     first = _FarWallCandidate(2.51, ex.odometer, None, [math.radians(10.0)])
