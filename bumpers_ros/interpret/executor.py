@@ -1332,7 +1332,7 @@ class Executor:
                     self.encoder > b['moved_enc'] + 1e-3:
                 b['moved_enc'], b['moved_at'] = self.encoder, now
             expected = (b['until'] - self.encoder) / max(self.speed, 1e-3)
-            if now - b.get('moved_at', b['since']) > min(3.0 * expected + 20.0, 30.0):
+            if now - b['moved_at'] > min(3.0 * expected + 20.0, 30.0):
                 self._finish('plan_failed', 'the drive is on but the encoder does not count')
                 return True
             return False
