@@ -425,8 +425,7 @@ class Executor:
             node = self._next()
             if node is None:
                 if self.outcome is None:
-                    gx, gy = self.goal_point()
-                    off = math.hypot(self.belief.x - gx, self.belief.y - gy)
+                    off = self._goal_off()
                     if off <= self.goal_tolerance:
                         self._finish('arrived', f'at the goal ({off:.2f} m by the belief)')
                     else:
@@ -808,9 +807,7 @@ class Executor:
         # at the goal along the beam; what the belief has left is across it, which driving
         # on does not mend (and with the drive off for a look, would end the run short):
         # stop here, and the program's end weighs that offset against goal_tolerance
-        gx, gy = self.goal_point()
-        off = math.hypot(self.belief.x - gx, self.belief.y - gy)
-        self._end_at_goal({'tolerance': max(0.05, off + 0.01)})
+        self._end_at_goal({'tolerance': max(0.05, self._goal_off() + 0.01)})
         self.block = None
         return True
 
@@ -2254,11 +2251,16 @@ class Executor:
             g = (g[0] + self.offset[0], g[1] + self.offset[1])
         return g
 
+    def _goal_off(self) -> float:
+        """Return the belief's distance from the goal (m), the goal moved by its landmarks."""
+        gx, gy = self.goal_point()
+        return math.hypot(self.belief.x - gx, self.belief.y - gy)
+
     def _at_goal(self, distance: float) -> bool:
         """Within ``distance`` (plus the coast) of the goal, or the goal fell behind nearby."""
         gx, gy = self.goal_point()
         coast = (self.speed ** 2) / (2 * max(self.lim.coast_deceleration, 1e-3))
-        d = math.hypot(self.belief.x - gx, self.belief.y - gy)
+        d = self._goal_off()
         if d <= max(distance, 0.0) + coast:
             return True
         bearing = abs(wrap(math.atan2(gy - self.belief.y, gx - self.belief.x)
